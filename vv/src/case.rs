@@ -82,6 +82,9 @@ pub enum CaseKind {
     /// Simulated against clinical (or experimental) distributions of a
     /// published source: area metric, noise floor, relative error.
     ClinicalComparison,
+    /// A thick tube under internal pressure in plane strain, against Lamé's
+    /// closed form, over a refinement study.
+    LameCylinder,
 }
 
 impl CaseKind {
@@ -90,6 +93,7 @@ impl CaseKind {
         match self {
             CaseKind::LinearElasticMms => "linear-elastic-mms",
             CaseKind::ClinicalComparison => "clinical-comparison",
+            CaseKind::LameCylinder => "lame-cylinder",
         }
     }
 }
@@ -148,6 +152,11 @@ pub struct CaseFile {
     /// For `clinical-comparison` cases: what is compared with what.
     pub comparison: Option<ComparisonSpec>,
     pub manufactured: Option<ManufacturedSpec>,
+    /// For `lame-cylinder` cases: the internal pressure.
+    pub lame: Option<LameSpec>,
+    /// Outputs of an external code that solved the same problem on the
+    /// same meshes, to compare with level by level.
+    pub external: Option<ExternalSpec>,
     #[serde(default)]
     pub boundary: Vec<BoundarySpec>,
     #[serde(default)]
@@ -160,6 +169,42 @@ pub struct CaseFile {
 
 fn default_tier() -> Tier {
     Tier::Quick
+}
+
+/// The load of a `lame-cylinder` case.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LameSpec {
+    /// Internal pressure p on the inner wall, e.g. "16 kPa".
+    pub pressure: Spanned<String>,
+}
+
+/// External codes whose outputs `vv` reads.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ExternalCode {
+    Fenicsx,
+}
+
+impl ExternalCode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ExternalCode::Fenicsx => "FEniCSx",
+        }
+    }
+}
+
+/// Where an external code's outputs for this case live.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalSpec {
+    pub code: ExternalCode,
+    /// Folder (relative to the case file) holding `results.json`,
+    /// `PROVENANCE.toml`, the meshes and one displacement file per level.
+    pub outputs: Spanned<String>,
+    /// The script that produced them (relative to the case file), which
+    /// `vv bench` runs beside our solver.
+    pub script: Spanned<String>,
 }
 
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
@@ -376,6 +421,18 @@ pub struct Case {
     pub levels: Vec<LevelSpec>,
     /// Young's modulus [Pa] and Poisson's ratio, for solid-mechanics kinds.
     pub material: Option<(f64, f64)>,
+    /// Internal pressure [Pa], for `lame-cylinder` cases.
+    pub pressure: Option<f64>,
+    /// The external outputs folder and script, resolved against the case file.
+    pub external: Option<External>,
+}
+
+/// A resolved [`ExternalSpec`].
+#[derive(Debug, Clone)]
+pub struct External {
+    pub code: ExternalCode,
+    pub outputs: PathBuf,
+    pub script: PathBuf,
 }
 
 /// How to build one mesh level.
@@ -488,11 +545,23 @@ pub fn parse(path: &Path, source: String, tier: Tier) -> Result<Case, CaseError>
             }
             (Vec::new(), None)
         }
-        CaseKind::LinearElasticMms => {
+        CaseKind::LinearElasticMms | CaseKind::LameCylinder => {
             let mesh = file.mesh.as_ref().ok_or_else(|| missing("mesh"))?;
             let material = file.material.as_ref().ok_or_else(|| missing("material"))?;
-            if file.manufactured.is_none() {
-                return Err(missing("manufactured"));
+            match file.kind {
+                CaseKind::LinearElasticMms if file.manufactured.is_none() => {
+                    return Err(missing("manufactured"));
+                }
+                CaseKind::LameCylinder if file.lame.is_none() => return Err(missing("lame")),
+                CaseKind::LameCylinder if !file.boundary.is_empty() => {
+                    return Err(CaseError::new(
+                        path,
+                        &source,
+                        None,
+                        "boundary: a lame-cylinder case fixes its own conditions (pressure on `inner`, u_z = 0 on `bottom` and `top`, symmetry lines u_x = 0 at x = 0 and u_y = 0 at y = 0); remove the [[boundary]] tables",
+                    ));
+                }
+                _ => {}
             }
             let base = path.parent().unwrap_or(Path::new("."));
             let refinements = mesh.uniform_refinements;
@@ -730,12 +799,34 @@ pub fn parse(path: &Path, source: String, tier: Tier) -> Result<Case, CaseError>
             ));
         }
     }
+    let pressure = match &file.lame {
+        Some(lame) => {
+            let p = unit(&lame.pressure, "lame.pressure", Dimension::PRESSURE)?;
+            if !(p > 0.0) {
+                return Err(at(
+                    lame.pressure.span(),
+                    "lame.pressure",
+                    format!("expected a positive internal pressure, found {p} Pa"),
+                ));
+            }
+            Some(p)
+        }
+        None => None,
+    };
+    let base = path.parent().unwrap_or(Path::new("."));
+    let external = file.external.as_ref().map(|e| External {
+        code: e.code,
+        outputs: base.join(e.outputs.get_ref()),
+        script: base.join(e.script.get_ref()),
+    });
     Ok(Case {
         path: path.to_path_buf(),
         source,
         file,
         levels,
         material,
+        pressure,
+        external,
     })
 }
 

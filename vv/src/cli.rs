@@ -53,10 +53,49 @@ pub enum Command {
         /// `credibility/*.toml`, when that folder exists).
         #[arg(long)]
         credibility: Vec<PathBuf>,
+        /// Also time each case that names an external code against it, side
+        /// by side on the same meshes (see `vv bench`).
+        #[arg(long)]
+        bench: bool,
+        /// Repetitions per level for --bench (medians are reported).
+        #[arg(long, default_value_t = 3)]
+        repetitions: usize,
+    },
+    /// Time our solver and the case's external code (FEniCSx) on the same
+    /// mesh files in one run: per level, a warm-up and --repetitions runs of
+    /// each, interleaved; prints medians, ratios and peak memory, and writes
+    /// bench.json, bench.md and a scaling plot under --out.
+    Bench {
+        cases: Vec<PathBuf>,
+        #[arg(long, default_value = "reports/bench")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 3)]
+        repetitions: usize,
+        #[arg(long, value_enum, default_value = "quick")]
+        tier: TierArg,
+    },
+    /// Solve one level from an exported mesh and print its timings as JSON
+    /// (the process `vv bench` times).
+    #[command(hide = true)]
+    BenchWorker {
+        case: PathBuf,
+        #[arg(long)]
+        folder: PathBuf,
+        #[arg(long)]
+        level: String,
     },
     /// List the cases that would run, with their kind, tier and levels.
     List {
         paths: Vec<PathBuf>,
+        #[arg(long, value_enum, default_value = "quick")]
+        tier: TierArg,
+    },
+    /// Write a case's meshes (Gmsh MSH 2.2, one per level) and its problem in
+    /// SI (`problem.json`) for an external code to solve the same problem.
+    Export {
+        case: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
         #[arg(long, value_enum, default_value = "quick")]
         tier: TierArg,
     },
@@ -116,7 +155,12 @@ fn execute(cli: Cli) -> Result<u8, String> {
             tier,
             quiet,
             credibility,
+            bench,
+            repetitions,
         } => {
+            if bench && repetitions == 0 {
+                return Err("--repetitions: expected at least 1".into());
+            }
             let files = run::discover(&inputs(paths)).map_err(|e| e.to_string())?;
             if files.is_empty() {
                 return Err("no case files found".into());
@@ -136,7 +180,8 @@ fn execute(cli: Cli) -> Result<u8, String> {
             } else {
                 credibility
             };
-            let results = run::run(&files, tier.into(), &out, progress, &credibility)
+            let bench = bench.then_some(repetitions);
+            let results = run::run(&files, tier.into(), &out, progress, &credibility, bench)
                 .map_err(|e| format!("{}: {e}", out.display()))?;
             println!("{}", summary_table(&results));
             println!("report: {}", out.join("index.html").display());
@@ -181,6 +226,57 @@ fn execute(cli: Cli) -> Result<u8, String> {
             let r = crate::reproduce::run(&name, &reference, &out).map_err(|e| e.to_string())?;
             println!("{}", r.markdown);
             println!("written: {}", out.join(format!("{name}.md")).display());
+            Ok(0)
+        }
+        Command::Bench {
+            cases,
+            out,
+            repetitions,
+            tier,
+        } => {
+            if repetitions == 0 {
+                return Err("--repetitions: expected at least 1".into());
+            }
+            let files = run::discover(&inputs(cases)).map_err(|e| e.to_string())?;
+            let mut measured = Vec::new();
+            for file in files {
+                let case = case::load(&file, tier.into()).map_err(|e| e.to_string())?;
+                if case.external.is_none() {
+                    continue;
+                }
+                eprintln!("bench {}", case.file.name);
+                let b = crate::bench::bench(&case, repetitions, &|msg: &str| eprintln!("  {msg}"));
+                measured.push((case.file.name.clone(), b));
+            }
+            if measured.is_empty() {
+                return Err("no case names an [external] code to bench against".into());
+            }
+            let text = report::write_bench(&measured, &out).map_err(|e| e.to_string())?;
+            println!("{text}");
+            println!("written: {}", out.join("bench.md").display());
+            Ok(if measured.iter().any(|(_, b)| b.unavailable.is_some()) {
+                1
+            } else {
+                0
+            })
+        }
+        Command::BenchWorker {
+            case,
+            folder,
+            level,
+        } => {
+            let case = case::load(&case, Tier::Nightly).map_err(|e| e.to_string())?;
+            let report = crate::bench::worker(&case, &folder, &level)?;
+            println!(
+                "{}",
+                serde_json::to_string(&report).expect("a report serialises")
+            );
+            Ok(0)
+        }
+        Command::Export { case, out, tier } => {
+            let case = case::load(&case, tier.into()).map_err(|e| e.to_string())?;
+            crate::export::export(&case, &out)?;
+            println!("written: {}", out.join("problem.json").display());
             Ok(0)
         }
         Command::Report { dir } => {

@@ -108,6 +108,7 @@ pub fn run(case: &Case) -> Result<Outcome, CaseError> {
         studies: vec![],
         artifacts: vec![],
         comparisons,
+        external: None,
     })
 }
 

@@ -5,13 +5,16 @@
 //! writes results and a report (`results`, `report`) through the runner
 //! (`run`), driven by the command line (`cli`).
 
+pub mod bench;
 pub mod case;
 pub mod cli;
 pub mod clinical;
 pub mod clinical_comparison;
 pub mod compare;
 pub mod credibility;
+pub mod export;
 pub mod expr;
+pub mod external;
 pub mod levels;
 pub mod report;
 pub mod reproduce;

@@ -67,6 +67,56 @@ pub struct CaseResult {
     /// Validation comparisons of simulated against comparator distributions.
     #[serde(default)]
     pub comparisons: Vec<Comparison>,
+    /// Agreement with an external code on the same meshes, when the case
+    /// names its outputs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub external: Option<ExternalAgreement>,
+    /// Side-by-side timing with that code, when `vv run --bench` measured it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bench: Option<crate::bench::Bench>,
+}
+
+/// How our solution compares with an external code's on identical meshes.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ExternalAgreement {
+    /// e.g. `FEniCSx`.
+    pub code: String,
+    /// Versions of the code and its libraries, from its provenance.
+    pub versions: BTreeMap<String, String>,
+    /// When and how its outputs were made, from its provenance.
+    pub date: String,
+    pub command: String,
+    /// The outputs folder, as the case names it.
+    pub outputs: String,
+    pub levels: Vec<LevelAgreement>,
+}
+
+/// One level's agreement.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct LevelAgreement {
+    pub label: String,
+    pub nodes: usize,
+    /// max_i |u_i − u_i^ext| over all nodal components [m].
+    pub max_abs: f64,
+    /// max_abs / max_i |u_i|.
+    pub rel_max: f64,
+    /// ‖u − u^ext‖₂ / ‖u‖₂ over nodal components.
+    pub rel_l2: f64,
+    /// ‖u − u_exact‖₂ / ‖u_exact‖₂ over the same nodal components: the
+    /// discretisation error the code-to-code difference is read against.
+    pub exact_rel_l2: f64,
+    pub scalars: Vec<ScalarAgreement>,
+}
+
+/// A scalar both codes measured on one level.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ScalarAgreement {
+    pub name: String,
+    pub unit: String,
+    pub ours: f64,
+    pub theirs: f64,
+    /// |ours − theirs| / |theirs| (absolute when theirs is 0).
+    pub rel_diff: f64,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -164,6 +214,8 @@ pub struct Effort {
     pub relative_residual: f64,
     pub assembly_s: f64,
     pub solve_s: f64,
+    /// From the mesh in memory to the solution (constraints, loads,
+    /// assembly, solve), before any error norm.
     pub total_s: f64,
 }
 

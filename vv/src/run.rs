@@ -66,13 +66,16 @@ pub enum Progress {
 /// Runs `files` at `tier`, writing results, fields, figures and the report
 /// under `out`. Cases whose tier is above `tier` are skipped (not listed).
 /// Each credibility file in `credibility` is then held against the run; one
-/// that does not load is recorded in `errors`.
+/// that does not load is recorded in `errors`. With `bench = Some(n)`, each
+/// case that names an external code is also timed against it side by side
+/// (`crate::bench`, n repetitions per level) after its verdicts.
 pub fn run(
     files: &[PathBuf],
     tier: Tier,
     out: &Path,
     progress: Progress,
     credibility: &[PathBuf],
+    bench: Option<usize>,
 ) -> std::io::Result<RunResults> {
     std::fs::create_dir_all(out)?;
     let bar = match progress {
@@ -130,21 +133,32 @@ pub fn run(
         }
         let report_progress = |msg: &str| bar.set_message(format!("{name}: {msg}"));
         let outcome = loaded.and_then(|c| {
-            catch_unwind(AssertUnwindSafe(|| run_case(&c, out, &report_progress))).unwrap_or_else(
-                |panic| {
-                    let what = panic
-                        .downcast_ref::<String>()
-                        .cloned()
-                        .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                        .unwrap_or_else(|| "unknown panic".into());
-                    Err(CaseError::new(
-                        file,
-                        "",
-                        None,
-                        format!("internal error (please report): {what}"),
-                    ))
-                },
-            )
+            catch_unwind(AssertUnwindSafe(|| {
+                let mut result = run_case(&c, out, &report_progress)?;
+                if let (Some(repetitions), Some(_)) = (bench, &c.external) {
+                    let measured = crate::bench::bench(&c, repetitions, &|msg: &str| {
+                        report_progress(&format!("bench {msg}"))
+                    });
+                    if let Some(why) = &measured.unavailable {
+                        bar.println(format!("warning: {name}: bench not measured: {why}"));
+                    }
+                    result.bench = Some(measured);
+                }
+                Ok(result)
+            }))
+            .unwrap_or_else(|panic| {
+                let what = panic
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "unknown panic".into());
+                Err(CaseError::new(
+                    file,
+                    "",
+                    None,
+                    format!("internal error (please report): {what}"),
+                ))
+            })
         });
         let result = match outcome {
             Ok(mut r) => {
@@ -162,6 +176,8 @@ pub fn run(
                 studies: vec![],
                 artifacts: vec![],
                 comparisons: vec![],
+                external: None,
+                bench: None,
             },
         };
         if result.status == Status::Errored {
@@ -197,12 +213,14 @@ pub struct Outcome {
     pub studies: Vec<Study>,
     pub artifacts: Vec<Artifact>,
     pub comparisons: Vec<Comparison>,
+    pub external: Option<crate::results::ExternalAgreement>,
 }
 
 fn run_case(c: &case::Case, out: &Path, progress: &dyn Fn(&str)) -> Result<CaseResult, CaseError> {
     let outcome = match c.file.kind {
         CaseKind::LinearElasticMms => linear_elastic_mms::run(c, out, progress)?,
         CaseKind::ClinicalComparison => clinical_comparison::run(c)?,
+        CaseKind::LameCylinder => crate::verification::lame::run(c, out, progress)?,
     };
     Ok(CaseResult {
         name: c.file.name.clone(),
@@ -215,6 +233,8 @@ fn run_case(c: &case::Case, out: &Path, progress: &dyn Fn(&str)) -> Result<CaseR
         studies: outcome.studies,
         artifacts: outcome.artifacts,
         comparisons: outcome.comparisons,
+        external: outcome.external,
+        bench: None,
     })
 }
 

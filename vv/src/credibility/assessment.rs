@@ -158,6 +158,7 @@ mod tests {
             studies: vec![],
             artifacts: vec![],
             comparisons: vec![],
+            external: None,
         }
     }
 

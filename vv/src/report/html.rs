@@ -153,6 +153,15 @@ fn case_section(
             )?;
         }
     }
+    if let Some(a) = &case.external {
+        super::external::agreement_html(page, a);
+    }
+    if let Some(b) = &case.bench {
+        super::bench::bench_html(page, b);
+        if !b.levels.is_empty() {
+            figure_block(page, &super::bench::bench_stem(&case.name), dir)?;
+        }
+    }
     artifact_links(page, case, figures);
     page.push_str("</section>\n");
     Ok(())

@@ -160,6 +160,12 @@ pub fn write_markdown(run: &RunResults, dir: &Path) -> Result<(), ReportError> {
         if !case.comparisons.is_empty() {
             comparisons_markdown(&mut out, &case.name, &case.comparisons);
         }
+        if let Some(a) = &case.external {
+            super::external::agreement_markdown(&mut out, a);
+        }
+        if let Some(b) = &case.bench {
+            super::bench::bench_markdown(&mut out, &case.name, b);
+        }
     }
     credibility_markdown(&mut out, &run.credibility);
     write_atomic(&dir.join("report.md"), out.as_bytes())

@@ -16,8 +16,10 @@
 //!
 //! [`render`] does all of it; [`render_from_dir`] reads `results.json` first.
 
+mod bench;
 mod cdf_plot;
 mod credibility;
+mod external;
 mod html;
 mod markdown;
 mod plot;
@@ -26,6 +28,7 @@ mod tables;
 #[cfg(test)]
 mod tests;
 
+pub use bench::write_bench;
 pub use cdf_plot::cdf_plot;
 pub use html::write_index;
 pub use markdown::write_markdown;
@@ -103,6 +106,18 @@ pub fn render(run: &RunResults, dir: &Path) -> Result<Vec<Artifact>, ReportError
             let what = format!(
                 "CDFs of {} in case '{}', area shaded",
                 comparison.quantity, case.name
+            );
+            artifacts.extend(figure_artifacts(svg, png, &what));
+        }
+    }
+    for case in &run.cases {
+        let Some(b) = &case.bench else { continue };
+        let stem = bench::bench_stem(&case.name);
+        let (svg, png) = (format!("figures/{stem}.svg"), format!("figures/{stem}.png"));
+        if bench::bench_plot(b, &dir.join(&svg), &dir.join(&png))? {
+            let what = format!(
+                "time against unknowns, vv and {}, case '{}'",
+                b.code, case.name
             );
             artifacts.extend(figure_artifacts(svg, png, &what));
         }
@@ -199,6 +214,49 @@ pub(crate) fn file_safe(name: &str) -> String {
         })
         .collect();
     if safe.is_empty() { "_".into() } else { safe }
+}
+
+/// A figure that can be drawn on any plotters backend, so one description
+/// gives both the SVG and the PNG.
+trait Drawable {
+    fn draw_on<DB: plotters::prelude::DrawingBackend>(
+        &self,
+        root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), plotters::prelude::DrawingAreaErrorKind<DB::ErrorType>>;
+}
+
+/// Draws `figure` as SVG to `svg` and as PNG to `png` (800 × 600), each
+/// through a temporary sibling renamed into place.
+fn write_figure(figure: &impl Drawable, svg: &Path, png: &Path) -> Result<(), ReportError> {
+    use plotters::prelude::*;
+    let error = |path: &Path, message: String| ReportError::Plot {
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, plot::SIZE).into_drawing_area();
+        figure
+            .draw_on(&root)
+            .and_then(|()| root.present())
+            .map_err(|e| error(svg, e.to_string()))?;
+    }
+    write_atomic(svg, text.as_bytes())?;
+    create_parent(png)?;
+    let tmp = temporary_path(png);
+    // The bitmap backend writes its file when presented.
+    let drawn = {
+        let root = BitMapBackend::new(&tmp, plot::SIZE).into_drawing_area();
+        figure
+            .draw_on(&root)
+            .and_then(|()| root.present())
+            .map_err(|e| e.to_string())
+    };
+    if let Err(message) = drawn {
+        let _ = fs::remove_file(&tmp);
+        return Err(error(&tmp, message));
+    }
+    commit(&tmp, png)
 }
 
 /// Creates the parent folder of `path` if needed.

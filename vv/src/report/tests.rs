@@ -140,6 +140,7 @@ fn sample() -> RunResults {
             description: "finest-level displacement".into(),
         }],
         comparisons: vec![],
+        external: None,
     };
     let errored = CaseResult {
         name: "broken".into(),
@@ -152,6 +153,7 @@ fn sample() -> RunResults {
         studies: vec![],
         artifacts: vec![],
         comparisons: vec![],
+        external: None,
     };
     RunResults {
         schema_version: SCHEMA_VERSION,

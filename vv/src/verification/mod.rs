@@ -2,6 +2,38 @@
 //! extrapolation and GCI, and the case kinds built on them.
 
 pub mod convergence;
+pub mod elastic_study;
 pub mod gci;
+pub mod lame;
 pub mod linear_elastic_mms;
 pub mod mms;
+
+use crate::case::{Case, CaseError, CaseKind};
+use crate::results::Level;
+use tavi_solver::mesh::TetMesh;
+
+/// Solves one level of a linear-elastic case on `mesh` (for `vv
+/// bench-worker`): the level's record and the nodal displacement.
+pub fn solve_case_level(
+    case: &Case,
+    mesh: &TetMesh,
+    label: &str,
+) -> Result<(Level, Vec<f64>), CaseError> {
+    let material = elastic_study::material(case);
+    match case.file.kind {
+        CaseKind::LinearElasticMms => {
+            let problem = linear_elastic_mms::problem(case)?;
+            elastic_study::solve_level(case, &problem, mesh, label, material)
+        }
+        CaseKind::LameCylinder => {
+            let problem = lame::problem(case)?;
+            elastic_study::solve_level(case, &problem, mesh, label, material)
+        }
+        CaseKind::ClinicalComparison => Err(CaseError::new(
+            &case.path,
+            "",
+            None,
+            "a clinical-comparison case solves no mesh",
+        )),
+    }
+}

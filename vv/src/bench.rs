@@ -1,0 +1,315 @@
+//! `vv bench`: our solver and the external code on the same mesh files, in
+//! one run, side by side.
+//!
+//! The case is exported once (`vv export`) into a scratch folder; then, per
+//! level and repetition, `vv bench-worker` (this binary, solving one level
+//! from its mesh file) and the case's FEniCSx script (`--bench`, same
+//! folder, same level) run one after the other as child processes, so both
+//! are measured on the same machine under the same load. Each reports its
+//! own timer readings (set-up, assembly, solve, total from the mesh file to
+//! the solution); the parent adds the process wall time and the peak
+//! resident memory from `wait4`. One warm-up run of each per level is
+//! discarded (it fills FEniCSx's JIT cache and the page cache). Medians of
+//! the repetitions are reported, with the ratio FEniCSx / ours (above 1:
+//! we are faster).
+
+use crate::case::Case;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// The external code's interpreter: Debian's dolfinx is built for it.
+pub const PYTHON: &str = "/usr/bin/python3";
+
+/// A side-by-side measurement of one case.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Bench {
+    /// e.g. `FEniCSx`.
+    pub code: String,
+    pub repetitions: usize,
+    /// Cores and CPU model of the machine both ran on.
+    pub machine: String,
+    /// UTC time of the measurement, RFC 3339.
+    pub date: String,
+    pub levels: Vec<BenchLevel>,
+    /// Why nothing was measured (the external code is not installed, …).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unavailable: Option<String>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct BenchLevel {
+    pub label: String,
+    /// Unknowns after Dirichlet conditions (ours) and all dofs (theirs,
+    /// whose Dirichlet rows stay in the matrix).
+    pub dofs: usize,
+    pub external_dofs: usize,
+    pub ours: Timing,
+    pub theirs: Timing,
+}
+
+/// Medians over the repetitions [s], and peak memory [MiB].
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Timing {
+    /// Mesh file read and set-up (for FEniCSx: function space, forms and
+    /// their JIT lookup).
+    pub setup_s: f64,
+    pub assembly_s: f64,
+    pub solve_s: f64,
+    /// Mesh file to solution, by the code's own timer.
+    pub total_s: f64,
+    /// The whole process, start to exit, as the parent saw it.
+    pub wall_s: f64,
+    pub peak_rss_mib: f64,
+}
+
+impl BenchLevel {
+    /// theirs / ours for each phase: above 1 we are faster.
+    pub fn ratios(&self) -> [(&'static str, f64); 5] {
+        let (a, b) = (&self.theirs, &self.ours);
+        [
+            ("setup", a.setup_s / b.setup_s),
+            ("assembly", a.assembly_s / b.assembly_s),
+            ("solve", a.solve_s / b.solve_s),
+            ("total", a.total_s / b.total_s),
+            ("wall", a.wall_s / b.wall_s),
+        ]
+    }
+}
+
+/// What a worker prints: one JSON line of its own timer readings.
+#[derive(Debug, Deserialize, Serialize)]
+pub struct WorkerReport {
+    pub label: String,
+    pub dofs: usize,
+    pub setup_s: f64,
+    pub assembly_s: f64,
+    pub solve_s: f64,
+    pub total_s: f64,
+}
+
+/// Measures `case` against its external code, `repetitions` times per
+/// level after one warm-up; `progress` is told each step.
+pub fn bench(case: &Case, repetitions: usize, progress: &dyn Fn(&str)) -> Bench {
+    let code = case
+        .external
+        .as_ref()
+        .map_or("external code", |e| e.code.as_str())
+        .to_string();
+    let mut result = Bench {
+        code,
+        repetitions,
+        machine: machine(),
+        date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
+        levels: vec![],
+        unavailable: None,
+    };
+    match measure(case, repetitions, progress) {
+        Ok(levels) => result.levels = levels,
+        Err(why) => result.unavailable = Some(why),
+    }
+    result
+}
+
+fn measure(
+    case: &Case,
+    repetitions: usize,
+    progress: &dyn Fn(&str),
+) -> Result<Vec<BenchLevel>, String> {
+    let external = case
+        .external
+        .as_ref()
+        .ok_or("the case names no [external] code to compare with")?;
+    check_python()?;
+    let scratch = tempfile::tempdir().map_err(|e| format!("scratch folder: {e}"))?;
+    crate::export::export(case, scratch.path())?;
+    let me = std::env::current_exe().map_err(|e| format!("cannot find vv itself: {e}"))?;
+    let mut levels = Vec::new();
+    for spec in &case.levels {
+        let label = spec.label();
+        let ours = || {
+            let mut c = Command::new(&me);
+            c.arg("bench-worker")
+                .arg(&case.path)
+                .arg("--folder")
+                .arg(scratch.path())
+                .args(["--level", &label]);
+            c
+        };
+        let theirs = || {
+            let mut c = Command::new(PYTHON);
+            c.arg(&external.script)
+                .arg(scratch.path())
+                .args(["--level", &label, "--bench"]);
+            c
+        };
+        let mut runs: [Vec<(WorkerReport, f64, f64)>; 2] = [vec![], vec![]];
+        for rep in 0..=repetitions {
+            progress(&format!(
+                "{label}: {}",
+                if rep == 0 {
+                    "warm-up".to_string()
+                } else {
+                    format!("repetition {rep}/{repetitions}")
+                }
+            ));
+            for (side, command) in [ours(), theirs()].into_iter().enumerate() {
+                let run = run_worker(command)?;
+                if rep > 0 {
+                    runs[side].push(run);
+                }
+            }
+        }
+        let [ours, theirs] = runs;
+        levels.push(BenchLevel {
+            label,
+            dofs: ours[0].0.dofs,
+            external_dofs: theirs[0].0.dofs,
+            ours: medians(&ours),
+            theirs: medians(&theirs),
+        });
+    }
+    Ok(levels)
+}
+
+fn check_python() -> Result<(), String> {
+    let probe = Command::new(PYTHON)
+        .args(["-c", "import dolfinx"])
+        .output()
+        .map_err(|e| format!("cannot run {PYTHON}: {e}"))?;
+    if probe.status.success() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{PYTHON} cannot import dolfinx: install it with `apt-get install -y python3-dolfinx libopenblas0-openmp` (see reference/fenicsx/regenerate.sh)"
+        ))
+    }
+}
+
+/// Runs a worker, returning its report, its wall time [s] and its peak
+/// resident memory [MiB].
+fn run_worker(mut command: Command) -> Result<(WorkerReport, f64, f64), String> {
+    let shown = format!(
+        "{} {}",
+        command.get_program().to_string_lossy(),
+        command
+            .get_args()
+            .map(|a| a.to_string_lossy())
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    command
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    let start = Instant::now();
+    let child = command
+        .spawn()
+        .map_err(|e| format!("cannot start `{shown}`: {e}"))?;
+    let pid = child.id() as libc::pid_t;
+    let mut stdout = child.stdout.expect("piped");
+    let mut stderr = child.stderr.expect("piped");
+    // Read both pipes before reaping, so a chatty child cannot block on a
+    // full pipe; stderr on a thread of its own.
+    let err_reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        std::io::Read::read_to_string(&mut stderr, &mut s).map(|_| s)
+    });
+    let mut out = String::new();
+    std::io::Read::read_to_string(&mut stdout, &mut out)
+        .map_err(|e| format!("`{shown}`: reading its output: {e}"))?;
+    let err = err_reader
+        .join()
+        .expect("reader thread")
+        .unwrap_or_default();
+    let (status, peak_kib) = wait_with_peak_rss(pid).map_err(|e| format!("`{shown}`: {e}"))?;
+    let wall = start.elapsed().as_secs_f64();
+    if status != 0 {
+        return Err(format!(
+            "`{shown}` exited with status {status}: {}",
+            err.trim()
+        ));
+    }
+    let line = out.lines().last().unwrap_or_default();
+    let report: WorkerReport = serde_json::from_str(line)
+        .map_err(|e| format!("`{shown}` printed {line:?}, not a timing report: {e}"))?;
+    Ok((report, wall, peak_kib / 1024.0))
+}
+
+/// Reaps child `pid` with `wait4`, which also returns its resource usage:
+/// the exit status and the peak resident set size [KiB] (Linux reports
+/// `ru_maxrss` in KiB). The standard library offers no rusage of a child.
+fn wait_with_peak_rss(pid: libc::pid_t) -> Result<(i32, f64), String> {
+    let mut status = 0;
+    // SAFETY: `rusage` is plain data; wait4 writes it and `status`.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let reaped = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    if reaped != pid {
+        return Err(format!("wait4: {}", std::io::Error::last_os_error()));
+    }
+    let code = if libc::WIFEXITED(status) {
+        libc::WEXITSTATUS(status)
+    } else {
+        -libc::WTERMSIG(status)
+    };
+    Ok((code, usage.ru_maxrss as f64))
+}
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+fn medians(runs: &[(WorkerReport, f64, f64)]) -> Timing {
+    let of = |f: &dyn Fn(&(WorkerReport, f64, f64)) -> f64| median(runs.iter().map(f).collect());
+    Timing {
+        setup_s: of(&|r| r.0.setup_s),
+        assembly_s: of(&|r| r.0.assembly_s),
+        solve_s: of(&|r| r.0.solve_s),
+        total_s: of(&|r| r.0.total_s),
+        wall_s: of(&|r| r.1),
+        peak_rss_mib: of(&|r| r.2),
+    }
+}
+
+/// Cores and CPU model, e.g. `2 cores, Intel(R) Xeon(R) …`.
+fn machine() -> String {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, m)| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    format!("{cores} cores, {model}")
+}
+
+/// The worker: solves level `label` of `case` from the mesh file `vv
+/// export` wrote under `folder`, and returns its timer readings.
+pub fn worker(case: &Case, folder: &Path, label: &str) -> Result<WorkerReport, String> {
+    let start = Instant::now();
+    if !case.levels.iter().any(|l| l.label() == label) {
+        return Err(format!("{}: no level {label:?}", case.path.display()));
+    }
+    let file: PathBuf = folder.join(crate::export::mesh_file(label));
+    let mesh = tavi_solver::mesh::gmsh::read_msh(&file).map_err(|e| e.to_string())?;
+    let setup_s = start.elapsed().as_secs_f64();
+    let (level, _) =
+        crate::verification::solve_case_level(case, &mesh, label).map_err(|e| e.to_string())?;
+    Ok(WorkerReport {
+        label: label.to_string(),
+        dofs: level.dofs,
+        setup_s,
+        assembly_s: level.effort.assembly_s,
+        solve_s: level.effort.solve_s,
+        total_s: setup_s + level.effort.total_s,
+    })
+}

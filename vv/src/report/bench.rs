@@ -1,0 +1,262 @@
+//! Side-by-side timings (`crate::bench`) as tables and a scaling plot: time
+//! of each phase against the number of unknowns, both codes on log axes,
+//! each series labelled with its fitted exponent t ∝ N^k over the finest
+//! three levels (k ≈ 1 is linear scaling; a sparse direct solve of a 3-D
+//! mesh tends to k ≈ 2).
+
+use super::html::{esc, sig};
+use super::plot::{FAMILY, PALETTE, register_font};
+use super::{ReportError, file_safe, write_atomic, write_figure};
+use crate::bench::{Bench, BenchLevel, Timing};
+use crate::verification::convergence::least_squares_order;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// File stem of a case's scaling figure under `figures/`.
+pub(super) fn bench_stem(case: &str) -> String {
+    format!("{}-bench", file_safe(case))
+}
+
+/// Phases shown, with how to read each from a [`Timing`].
+const PHASES: [(&str, fn(&Timing) -> f64); 4] = [
+    ("assembly", |t| t.assembly_s),
+    ("solve", |t| t.solve_s),
+    ("total", |t| t.total_s),
+    ("process wall", |t| t.wall_s),
+];
+
+/// The exponent k of t ∝ N^k over the finest (up to) three levels.
+fn exponent(levels: &[&BenchLevel], time: fn(&Timing) -> f64, ours: bool) -> Option<f64> {
+    let tail = &levels[levels.len().saturating_sub(3)..];
+    if tail.len() < 2 {
+        return None;
+    }
+    // least_squares_order fits e ∝ h^p; with h = 1/N it fits t ∝ N^p.
+    let inv_n: Vec<f64> = tail.iter().map(|l| 1.0 / l.dofs as f64).collect();
+    let t: Vec<f64> = tail
+        .iter()
+        .map(|l| time(if ours { &l.ours } else { &l.theirs }))
+        .collect();
+    least_squares_order(&inv_n, &t).ok().map(|p| -p)
+}
+
+/// One line summarising the end-to-end ratios of a bench.
+pub(super) fn headline(bench: &Bench) -> String {
+    if let Some(why) = &bench.unavailable {
+        return format!("Not measured: {why}");
+    }
+    let ratios: Vec<f64> = bench
+        .levels
+        .iter()
+        .map(|l| l.theirs.wall_s / l.ours.wall_s)
+        .collect();
+    let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| {
+        (lo.min(r), hi.max(r))
+    });
+    let faster = ratios.iter().filter(|&&r| r > 1.0).count();
+    format!(
+        "{} / vv, end to end (process wall, median of {}): {}× to {}×; vv faster on {} of {} levels. Both on {}, {}.",
+        bench.code,
+        bench.repetitions,
+        sig(lo, 3),
+        sig(hi, 3),
+        faster,
+        ratios.len(),
+        bench.machine,
+        bench.date
+    )
+}
+
+fn row_cells(l: &BenchLevel) -> Vec<String> {
+    let mut cells = vec![l.label.clone(), format!("{} / {}", l.dofs, l.external_dofs)];
+    for (_, time) in PHASES {
+        let (a, b) = (time(&l.ours), time(&l.theirs));
+        cells.extend([sig(a, 3), sig(b, 3), format!("{}×", sig(b / a, 3))]);
+    }
+    cells.extend([sig(l.ours.peak_rss_mib, 4), sig(l.theirs.peak_rss_mib, 4)]);
+    cells
+}
+
+fn header_cells(code: &str) -> Vec<String> {
+    let mut cells = vec!["level".to_string(), format!("unknowns (vv / {code})")];
+    for (phase, _) in PHASES {
+        cells.extend([
+            format!("{phase} vv [s]"),
+            format!("{phase} {code} [s]"),
+            format!("{code}/vv"),
+        ]);
+    }
+    cells.extend([
+        "peak memory vv [MiB]".into(),
+        format!("peak memory {code} [MiB]"),
+    ]);
+    cells
+}
+
+pub(super) fn bench_markdown(out: &mut String, case: &str, bench: &Bench) {
+    out.push_str(&format!(
+        "\n**Speed against {}** — {}\n",
+        bench.code,
+        headline(bench)
+    ));
+    if bench.levels.is_empty() {
+        return;
+    }
+    let header = header_cells(&bench.code);
+    out.push_str(&format!("\n| {} |\n", header.join(" | ")));
+    out.push_str(&format!("|{}\n", "---|".repeat(header.len())));
+    for l in &bench.levels {
+        out.push_str(&format!("| {} |\n", row_cells(l).join(" | ")));
+    }
+    out.push_str(&format!(
+        "\n![time against unknowns, vv and {}](figures/{}.png)\n",
+        bench.code,
+        bench_stem(case)
+    ));
+}
+
+pub(super) fn bench_html(page: &mut String, bench: &Bench) {
+    page.push_str(&format!(
+        "<h3>Speed against {}</h3>\n<p>{}</p>\n",
+        esc(&bench.code),
+        esc(&headline(bench))
+    ));
+    if bench.levels.is_empty() {
+        return;
+    }
+    page.push_str("<table>\n<tr>");
+    for h in header_cells(&bench.code) {
+        page.push_str(&format!("<th>{}</th>", esc(&h)));
+    }
+    page.push_str("</tr>\n");
+    for l in &bench.levels {
+        page.push_str("<tr>");
+        for (i, c) in row_cells(l).into_iter().enumerate() {
+            let class = if i == 0 { "" } else { " class=\"num\"" };
+            page.push_str(&format!("<td{class}>{}</td>", esc(&c)));
+        }
+        page.push_str("</tr>\n");
+    }
+    page.push_str("</table>\n");
+}
+
+/// The scaling plot of `bench` as SVG and PNG; nothing when it has no levels.
+pub(super) fn bench_plot(bench: &Bench, svg: &Path, png: &Path) -> Result<bool, ReportError> {
+    if bench.levels.is_empty() {
+        return Ok(false);
+    }
+    register_font()?;
+    write_figure(&Scaling(bench), svg, png)?;
+    Ok(true)
+}
+
+struct Scaling<'a>(&'a Bench);
+
+impl super::Drawable for Scaling<'_> {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let bench = self.0;
+        let levels: Vec<&BenchLevel> = bench.levels.iter().collect();
+        let mut series = Vec::new();
+        for (k, (phase, time)) in PHASES.iter().enumerate() {
+            if *phase == "process wall" {
+                continue;
+            }
+            for ours in [true, false] {
+                let code = if ours { "vv" } else { bench.code.as_str() };
+                let points: Vec<(f64, f64)> = levels
+                    .iter()
+                    .map(|l| (l.dofs as f64, time(if ours { &l.ours } else { &l.theirs })))
+                    .filter(|p| p.1 > 0.0 && p.1.is_finite())
+                    .collect();
+                let label = match exponent(&levels, *time, ours) {
+                    Some(e) => format!("{code} {phase}: t ∝ N^{e:.2}"),
+                    None => format!("{code} {phase}"),
+                };
+                series.push((label, points, PALETTE[2 * k % PALETTE.len()], ours));
+            }
+        }
+        let xs = series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
+        let ys = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
+        let (x0, x1) = xs.fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
+        let (y0, y1) = ys.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                format!("Time against unknowns: vv and {}", bench.code),
+                (FAMILY, 24),
+            )
+            .margin(20)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(
+                (x0 / 1.5..x1 * 1.5).log_scale(),
+                (y0 / 2.0..y1 * 1e3).log_scale(),
+            )?;
+        chart
+            .configure_mesh()
+            .x_desc("unknowns N")
+            .y_desc("time [s] (median)")
+            .label_style((FAMILY, 14))
+            .axis_desc_style((FAMILY, 16))
+            .light_line_style(TRANSPARENT)
+            .draw()?;
+        for (label, points, colour, ours) in series {
+            // vv solid with dots, the external code dashed with crosses.
+            let style = colour.stroke_width(2);
+            if ours {
+                chart
+                    .draw_series(LineSeries::new(points, style).point_size(4))?
+                    .label(label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            } else {
+                chart
+                    .draw_series(DashedLineSeries::new(points.clone(), 6, 4, style))?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        plotters::element::DashedPathElement::new(
+                            vec![(x, y), (x + 24, y)],
+                            6,
+                            4,
+                            style,
+                        )
+                    });
+                chart.draw_series(points.into_iter().map(|p| Cross::new(p, 5, style)))?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font((FAMILY, 14))
+            .draw()
+    }
+}
+
+/// `vv bench`'s own output: `bench.json`, `bench.md` and one scaling figure
+/// per case under `dir`; returns the Markdown, which the command prints.
+pub fn write_bench(measured: &[(String, Bench)], dir: &Path) -> Result<String, ReportError> {
+    let mut md = String::from("# Side-by-side speed\n");
+    for (case, bench) in measured {
+        md.push_str(&format!("\n## {case}\n"));
+        bench_markdown(&mut md, case, bench);
+        let stem = bench_stem(case);
+        bench_plot(
+            bench,
+            &dir.join(format!("figures/{stem}.svg")),
+            &dir.join(format!("figures/{stem}.png")),
+        )?;
+    }
+    let json: Vec<serde_json::Value> = measured
+        .iter()
+        .map(|(case, b)| serde_json::json!({"case": case, "bench": b}))
+        .collect();
+    let text = serde_json::to_string_pretty(&json).expect("a bench serialises") + "\n";
+    write_atomic(&dir.join("bench.json"), text.as_bytes())?;
+    write_atomic(&dir.join("bench.md"), md.as_bytes())?;
+    Ok(md)
+}

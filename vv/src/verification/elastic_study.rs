@@ -1,0 +1,524 @@
+//! The refinement study shared by the linear-elastic case kinds: one
+//! boundary-value problem with a known exact solution, solved with P1
+//! tetrahedra on every level of the case.
+//!
+//! Per level: build the mesh, let the problem impose its constraints and
+//! loads, solve, measure the L2, H1 and energy errors against the exact
+//! field and the problem's scalars (strain energy, wall displacement, …).
+//! Over the study: the observed order of each norm and of each scalar whose
+//! exact value is known (least squares and pairwise), Richardson
+//! extrapolation with GCI (Celik et al. 2008) of each scalar on the three
+//! finest levels, and, when the case names one, the agreement with an
+//! external code's outputs on the same meshes. Then each expectation of the
+//! case becomes a verdict.
+
+use super::convergence::{least_squares_order, pairwise_orders};
+use super::gci::gci_three_grid;
+use crate::case::{Case, CaseError, LinearSolverSpec};
+use crate::compare::Measured;
+use crate::external::{self, ExternalOutputs};
+use crate::levels;
+use crate::results::{Artifact, Effort, Gci, Level, OrderFit, Study};
+use crate::run::Outcome;
+use nalgebra::{Matrix3, Point3, Vector3};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+use tavi_solver::fem::dofs::DofMap;
+use tavi_solver::fem::linear_elastic::{LinearElastic, von_mises};
+use tavi_solver::fem::linear_solver::LinearSolver;
+use tavi_solver::fem::linear_static::{
+    LinearStaticProblem, Traction, element_stresses, solve_linear_static,
+};
+use tavi_solver::fem::norms::error_norms;
+use tavi_solver::mesh::TetMesh;
+use tavi_solver::mesh::vtu::{VtuField, write_vtu};
+
+/// Norms measured per level: name, unit, a-priori order for P1.
+const NORMS: [(&str, &str, f64); 3] = [
+    ("L2", "m", 2.0),
+    ("H1", "1", 1.0),
+    ("energy", "J^(1/2)", 1.0),
+];
+
+/// Constraints and loads of one level.
+pub struct Loads {
+    pub dofs: DofMap,
+    /// Faces carrying [`ExactElasticity::traction`].
+    pub traction_faces: Vec<usize>,
+}
+
+/// An exact value and how it was obtained (shown beside the verdict).
+pub type Exact = (f64, String);
+
+/// A linear-elastic boundary-value problem whose solution is known.
+pub trait ExactElasticity: Sync {
+    /// u(x) [m].
+    fn displacement(&self, x: &Point3<f64>) -> Vector3<f64>;
+    /// ∇u(x), ∂u_i/∂x_j in row i, column j.
+    fn gradient(&self, x: &Point3<f64>) -> Matrix3<f64>;
+    /// Body force b(x) [N/m³], or `None` where the problem has none.
+    fn body_force(&self, x: &Point3<f64>) -> Option<Vector3<f64>>;
+    /// Traction on the faces [`Loads::traction_faces`] names [Pa].
+    fn traction(&self, x: &Point3<f64>, n: &Vector3<f64>) -> Vector3<f64>;
+    /// Which dofs are prescribed on `mesh`, and which faces are loaded.
+    fn loads(&self, case: &Case, mesh: &TetMesh) -> Result<Loads, CaseError>;
+    /// Names and units of the scalars measured on each level.
+    fn scalar_names(&self) -> &'static [(&'static str, &'static str)];
+    /// Their values on a level's solution `u`, in the order of
+    /// [`Self::scalar_names`].
+    fn scalars(&self, mesh: &TetMesh, materials: &[LinearElastic], u: &[f64]) -> Vec<f64>;
+    /// The exact value of scalar `name` on the level meshed by `mesh`
+    /// (quadrature of the exact field to `degree` where needed), if known.
+    fn exact_scalar(&self, name: &str, mesh: &TetMesh, degree: usize) -> Option<Exact>;
+    /// Whether the exact value of scalar `name` is the same on every level,
+    /// so that Richardson's limit can be held to it (true of a continuum
+    /// quantity; false of an integral over each level's own polygonal domain).
+    fn exact_is_level_independent(&self, name: &str) -> bool;
+    /// The a-priori order of |φ_h − φ| for scalar `name`, when the study
+    /// should fit one.
+    fn scalar_order(&self, name: &str) -> Option<(f64, &'static str)>;
+    /// What the VTU file of the finest level holds, for the artifact list.
+    fn describe_fields(&self) -> &'static str;
+}
+
+/// The case's linear solver.
+pub fn linear_solver(case: &Case) -> LinearSolver {
+    match case.file.solver.linear {
+        LinearSolverSpec::Cholesky => LinearSolver::Cholesky,
+        LinearSolverSpec::Cg => LinearSolver::ConjugateGradient {
+            relative_tolerance: case.file.solver.cg_tolerance,
+            max_iterations: 100_000,
+        },
+    }
+}
+
+/// The case's material, checked on load.
+pub fn material(case: &Case) -> LinearElastic {
+    let (youngs, nu) = case.material.expect("checked on load");
+    LinearElastic::from_young_poisson(youngs, nu).expect("checked on load")
+}
+
+/// Runs the study of `problem` over the case's levels; `progress(label)`
+/// is called as each level starts; fields go under `out_dir/fields/`.
+pub fn run(
+    case: &Case,
+    problem: &dyn ExactElasticity,
+    out_dir: &Path,
+    progress: &dyn Fn(&str),
+) -> Result<Outcome, CaseError> {
+    let material = material(case);
+    let reference =
+        match &case.external {
+            Some(ext) => Some(ExternalOutputs::load(ext).map_err(|e| {
+                CaseError::new(&case.path, "", None, format!("external.outputs: {e}"))
+            })?),
+            None => None,
+        };
+    let mut levels = Vec::new();
+    let mut agreement = Vec::new();
+    let mut finest = None;
+    for (index, spec) in case.levels.iter().enumerate() {
+        let label = spec.label();
+        progress(&format!(
+            "level {}/{} {label}",
+            index + 1,
+            case.levels.len()
+        ));
+        let mesh = build_mesh(case, index)?;
+        let (level, displacement) = solve_level(case, problem, &mesh, &label, material)?;
+        if let Some(reference) = &reference {
+            let exact: Vec<f64> = mesh
+                .nodes
+                .iter()
+                .flat_map(|x| {
+                    let v = problem.displacement(x);
+                    [v.x, v.y, v.z]
+                })
+                .collect();
+            let compared = reference
+                .compare_level(&label, &mesh, &displacement, &exact, &level)
+                .map_err(|e| {
+                    CaseError::new(&case.path, "", None, format!("external.outputs: {e}"))
+                })?;
+            agreement.push(compared);
+        }
+        levels.push(level);
+        finest = Some((mesh, displacement));
+    }
+    let (mesh, displacement) = finest.expect("a case has at least one level");
+    let error_degree = case.file.solver.error_quadrature;
+
+    let mut measured = BTreeMap::new();
+    let h: Vec<f64> = levels.iter().map(|l| l.h).collect();
+    // Levels run coarse to fine: "finest" and the GCI's grid order rely on it.
+    if let Some(pair) = h.windows(2).find(|w| w[1] >= w[0]) {
+        return Err(study_error(
+            case,
+            "the levels",
+            format!(
+                "h must decrease from level to level (coarse first), but {:.4e} m is followed by {:.4e} m",
+                pair[0], pair[1]
+            ),
+        ));
+    }
+    let scalar_names = problem.scalar_names();
+    let mut fitted: Vec<(&str, &str, f64)> = NORMS.to_vec();
+    for (name, _) in scalar_names {
+        if let Some((order, unit)) = problem.scalar_order(name) {
+            fitted.push((name, unit, order));
+        }
+    }
+    let mut orders = Vec::new();
+    for (norm, unit, expected) in fitted {
+        let e: Vec<f64> = levels.iter().map(|l| l.errors[norm]).collect();
+        measured.insert(
+            format!("error.{norm}.finest"),
+            Measured {
+                value: *e.last().expect("levels"),
+                unit: unit.into(),
+                exact: None,
+                reference_kind: "analytic",
+            },
+        );
+        if levels.len() < 2 {
+            continue;
+        }
+        let fit = OrderFit {
+            norm: norm.into(),
+            unit: unit.into(),
+            expected,
+            least_squares: least_squares_order(&h, &e)
+                .map_err(|err| study_error(case, norm, err))?,
+            pairwise: pairwise_orders(&h, &e).map_err(|err| study_error(case, norm, err))?,
+        };
+        for (suffix, value) in [
+            ("", fit.least_squares),
+            (
+                ".finest_pair",
+                *fit.pairwise.last().expect("two levels give one pair"),
+            ),
+        ] {
+            measured.insert(
+                format!("order.{norm}{suffix}"),
+                Measured {
+                    value,
+                    unit: "1".into(),
+                    exact: None,
+                    reference_kind: "theory",
+                },
+            );
+        }
+        orders.push(fit);
+    }
+    // Numerical solver error: the worst relative residual of any level.
+    measured.insert(
+        "solver.relative_residual.max".into(),
+        Measured {
+            value: levels
+                .iter()
+                .map(|l| l.effort.relative_residual)
+                .fold(0.0, f64::max),
+            unit: "1".into(),
+            exact: None,
+            reference_kind: "analytic",
+        },
+    );
+    let mut gci = Vec::new();
+    for (name, unit) in scalar_names {
+        let phi: Vec<f64> = levels.iter().map(|l| l.scalars[*name]).collect();
+        let exact = problem.exact_scalar(name, &mesh, error_degree);
+        measured.insert(
+            format!("{name}.finest"),
+            Measured {
+                value: *phi.last().expect("levels"),
+                unit: (*unit).into(),
+                exact: exact.clone(),
+                reference_kind: "analytic",
+            },
+        );
+        if levels.len() < 3 {
+            continue;
+        }
+        // Richardson's limit tends to the exact value of one domain only
+        // when every level meshes that same domain (a box, not the successive
+        // polygonal approximations of a curved one), or when the exact value
+        // is a property of the continuum.
+        let volumes: Vec<f64> = levels
+            .iter()
+            .map(|l| l.h.powi(3) * l.elements as f64)
+            .collect();
+        let same_domain = volumes
+            .iter()
+            .all(|v| (v - volumes[0]).abs() <= 1e-10 * volumes[0]);
+        let limit = exact.filter(|_| same_domain || problem.exact_is_level_independent(name));
+        gci.push(three_grid_gci(
+            case,
+            name,
+            unit,
+            &h,
+            &phi,
+            limit,
+            &mut measured,
+        )?);
+    }
+    if let Some(reference) = &reference {
+        external::measure(reference, &agreement, &h, &mut measured);
+    }
+
+    let quantities = case.judge(&measured)?;
+
+    let mut artifacts = Vec::new();
+    if case.file.output.vtu.unwrap_or(true) {
+        let rel = format!(
+            "fields/{}-finest.vtu",
+            crate::report::file_safe(&case.file.name)
+        );
+        let materials = vec![material; mesh.n_tets()];
+        write_fields(
+            &out_dir.join(&rel),
+            &mesh,
+            &materials,
+            &displacement,
+            problem,
+        )
+        .map_err(|e| CaseError::new(&case.path, "", None, format!("writing {rel}: {e}")))?;
+        artifacts.push(Artifact {
+            kind: "vtu".into(),
+            path: rel,
+            description: format!(
+                "finest level ({}): {}",
+                levels.last().expect("levels").label,
+                problem.describe_fields()
+            ),
+        });
+    }
+    Ok(Outcome {
+        comparisons: vec![],
+        quantities,
+        studies: vec![Study {
+            name: "refinement".into(),
+            levels,
+            orders,
+            gci,
+        }],
+        artifacts,
+        external: reference.map(|r| r.summary(agreement)),
+    })
+}
+
+/// GCI of `phi` on the three finest levels, recorded as measured quantities
+/// `gci.<name>.{p, phi_ext, gci21}`.
+fn three_grid_gci(
+    case: &Case,
+    name: &str,
+    unit: &str,
+    h: &[f64],
+    phi: &[f64],
+    limit: Option<Exact>,
+    measured: &mut BTreeMap<String, Measured>,
+) -> Result<Gci, CaseError> {
+    let n = h.len();
+    let hh = [h[n - 1], h[n - 2], h[n - 3]];
+    let phi = [phi[n - 1], phi[n - 2], phi[n - 3]];
+    let g = gci_three_grid(hh, phi).map_err(|err| study_error(case, name, err))?;
+    for (what, value, exact, unit, kind) in [
+        ("p", g.p, None, "1", "theory"),
+        ("phi_ext", g.phi_ext, limit.clone(), unit, "analytic"),
+        ("gci21", g.gci21, None, "1", "analytic"),
+    ] {
+        measured.insert(
+            format!("gci.{name}.{what}"),
+            Measured {
+                value,
+                unit: unit.into(),
+                exact,
+                reference_kind: kind,
+            },
+        );
+    }
+    Ok(Gci {
+        quantity: name.into(),
+        unit: unit.into(),
+        h: hh,
+        phi,
+        r21: g.r21,
+        r32: g.r32,
+        p: g.p,
+        p_iterations: g.p_iterations,
+        convergence: match (g.oscillatory, g.diverging) {
+            (true, _) => "oscillatory",
+            (false, true) => "diverging",
+            (false, false) => "monotone",
+        }
+        .into(),
+        phi_ext: g.phi_ext,
+        ea21: g.ea21,
+        e_ext21: g.e_ext21,
+        gci21: g.gci21,
+        gci32: g.gci32,
+        asymptotic_ratio: g.asymptotic_ratio,
+        exact: limit.map(|(v, _)| v),
+    })
+}
+
+fn study_error(case: &Case, what: &str, err: impl std::fmt::Display) -> CaseError {
+    CaseError::new(&case.path, "", None, format!("study of {what}: {err}"))
+}
+
+/// The mesh of level `index`, or an error naming the level.
+pub fn build_mesh(case: &Case, index: usize) -> Result<TetMesh, CaseError> {
+    let spec = &case.levels[index];
+    levels::build(spec)
+        .map_err(|e| CaseError::new(&case.path, "", None, format!("level {}: {e}", spec.label())))
+}
+
+/// Solves one level and measures it; returns the level's record and the
+/// nodal displacement.
+pub fn solve_level(
+    case: &Case,
+    problem: &dyn ExactElasticity,
+    mesh: &TetMesh,
+    label: &str,
+    material: LinearElastic,
+) -> Result<(Level, Vec<f64>), CaseError> {
+    let start = Instant::now();
+    let solver = linear_solver(case);
+    let (load_degree, error_degree) = (
+        case.file.solver.load_quadrature,
+        case.file.solver.error_quadrature,
+    );
+    let Loads {
+        dofs,
+        mut traction_faces,
+    } = problem.loads(case, mesh)?;
+    // A face named twice (the same tag listed twice, overlapping groups)
+    // carries its traction once.
+    traction_faces.sort_unstable();
+    traction_faces.dedup();
+    let materials = vec![material; mesh.n_tets()];
+    let traction = |x: &Point3<f64>, n: &Vector3<f64>| problem.traction(x, n);
+    let body = |x: &Point3<f64>| problem.body_force(x).unwrap_or_else(Vector3::zeros);
+    let has_body = mesh
+        .nodes
+        .first()
+        .is_some_and(|x| problem.body_force(x).is_some());
+    let linear = LinearStaticProblem {
+        mesh,
+        materials: &materials,
+        dofs,
+        body_force: has_body.then_some(&body as _),
+        tractions: vec![Traction {
+            faces: traction_faces,
+            load: &traction,
+        }],
+        load_degree,
+        solver,
+    };
+    let solution = solve_linear_static(&linear)
+        .map_err(|e| CaseError::new(&case.path, "", None, format!("level {label}: {e}")))?;
+    let total_s = start.elapsed().as_secs_f64();
+    let norms = error_norms(
+        mesh,
+        &materials,
+        &solution.displacement,
+        error_degree,
+        &|x| problem.displacement(x),
+        &|x| problem.gradient(x),
+    );
+    let mut errors = BTreeMap::from([
+        ("L2".to_string(), norms.l2),
+        ("H1".to_string(), norms.h1_semi),
+        ("energy".to_string(), norms.energy),
+    ]);
+    let mut scalars = BTreeMap::new();
+    let values = problem.scalars(mesh, &materials, &solution.displacement);
+    for (&(name, _), value) in problem.scalar_names().iter().zip(values) {
+        if problem.scalar_order(name).is_some()
+            && let Some((exact, _)) = problem.exact_scalar(name, mesh, error_degree)
+        {
+            errors.insert(name.to_string(), (value - exact).abs());
+        }
+        scalars.insert(name.to_string(), value);
+    }
+    let level = Level {
+        label: label.to_string(),
+        h: mesh.characteristic_size(),
+        nodes: mesh.n_nodes(),
+        elements: mesh.n_tets(),
+        dofs: solution.n_free,
+        errors,
+        scalars,
+        effort: Effort {
+            linear_solver: solver.describe(),
+            matrix_nonzeros: solution.matrix_nonzeros,
+            factor_nonzeros: solution.stats.factor_nonzeros,
+            iterations: solution.stats.iterations,
+            relative_residual: solution.stats.relative_residual,
+            assembly_s: solution.assembly_s,
+            solve_s: solution.solve_s,
+            total_s,
+        },
+    };
+    Ok((level, solution.displacement))
+}
+
+fn write_fields(
+    path: &Path,
+    mesh: &TetMesh,
+    materials: &[LinearElastic],
+    u: &[f64],
+    problem: &dyn ExactElasticity,
+) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let exact: Vec<f64> = mesh
+        .nodes
+        .iter()
+        .flat_map(|x| {
+            let v = problem.displacement(x);
+            [v.x, v.y, v.z]
+        })
+        .collect();
+    let error: Vec<f64> = u.iter().zip(&exact).map(|(a, b)| a - b).collect();
+    let stresses = element_stresses(mesh, materials, u);
+    let stress: Vec<f64> = stresses
+        .iter()
+        .flat_map(|s| s.transpose().iter().copied().collect::<Vec<_>>())
+        .collect();
+    let mises: Vec<f64> = stresses.iter().map(von_mises).collect();
+    write_vtu(
+        path,
+        mesh,
+        &[
+            VtuField {
+                name: "displacement",
+                components: 3,
+                values: u,
+            },
+            VtuField {
+                name: "exact_displacement",
+                components: 3,
+                values: &exact,
+            },
+            VtuField {
+                name: "error",
+                components: 3,
+                values: &error,
+            },
+        ],
+        &[
+            VtuField {
+                name: "stress",
+                components: 9,
+                values: &stress,
+            },
+            VtuField {
+                name: "von_mises",
+                components: 1,
+                values: &mises,
+            },
+        ],
+    )
+}
