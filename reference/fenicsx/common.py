@@ -214,6 +214,15 @@ def versions():
     }
 
 
+def peak_rss_mib():
+    """This process's peak resident set size (VmHWM) [MiB]."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    raise SystemExit("/proc/self/status has no VmHWM line")
+
+
 def sha256(path):
     with open(path, "rb") as f:
         return hashlib.sha256(f.read()).hexdigest()
@@ -249,7 +258,8 @@ def main(description, solve_level):
         uh, scalars, units, timer = solve_level(problem, level, path)
         dofs = uh.function_space.dofmap.index_map.size_local * 3
         if args.bench:
-            print(json.dumps({"label": level["label"], "dofs": dofs, **timer}))
+            print(json.dumps({"label": level["label"], "dofs": dofs,
+                              "peak_rss_mib": peak_rss_mib(), **timer}))
             continue
         x, _ = nodal_table(uh)
         name = "displacement-" + os.path.basename(level["mesh"])[:-len(".msh")] + ".csv.gz"

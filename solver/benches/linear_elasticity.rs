@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the linear-elastic spine on a 32³ box (196 608
 //! tetrahedra, 107 811 dofs before constraints): assembly of the stiffness
-//! matrix, and its sparse Cholesky and CG solves. A 16³ box beside it shows
+//! matrix, and its sparse Cholesky (AMD and nested-dissection orders) and
+//! CG solves. A 16³ box beside it shows
 //! how each stage scales with the number of unknowns.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -9,8 +10,9 @@ use std::hint::black_box;
 use tavi_solver::fem::assembly::{assemble, node_graph};
 use tavi_solver::fem::dofs::DofMap;
 use tavi_solver::fem::linear_elastic::LinearElastic;
-use tavi_solver::fem::linear_solver::{LinearSolver, solve};
+use tavi_solver::fem::linear_solver::{LinearSolver, solve, solve_ordered};
 use tavi_solver::fem::linear_static::prescribe_nodes;
+use tavi_solver::fem::ordering::nested_dissection;
 use tavi_solver::fem::p1::P1Tet;
 use tavi_solver::mesh::generate::unit_box;
 use tavi_solver::mesh::{TagRef, TetMesh};
@@ -45,9 +47,23 @@ fn benches(c: &mut Criterion) {
         });
         let (k, _) = assemble(&mesh.tets, &graph, &dofs, element);
         let f = vec![1.0; k.n];
-        group.bench_with_input(BenchmarkId::new("cholesky", n), &n, |b, _| {
+        group.bench_with_input(BenchmarkId::new("cholesky_amd", n), &n, |b, _| {
             b.iter(|| black_box(solve(&k, &f, LinearSolver::Cholesky).expect("SPD")))
         });
+        // The ordering is computed inside the timed loop: it is part of
+        // what linear statics pays for the factorisation.
+        group.bench_with_input(
+            BenchmarkId::new("cholesky_nested_dissection", n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    let order = nested_dissection(&mesh, &graph, &dofs);
+                    black_box(
+                        solve_ordered(&k, &f, LinearSolver::Cholesky, Some(&order)).expect("SPD"),
+                    )
+                })
+            },
+        );
         let cg = LinearSolver::ConjugateGradient {
             relative_tolerance: 1e-8,
             max_iterations: 10_000,

@@ -2,44 +2,9 @@
 //! `vv run`, every kind of bad input, determinism, and `vv list`.
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
 use tavi_solver::mesh::generate::unit_box;
 use tavi_solver::mesh::gmsh::write_msh22;
-
-fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("tests/ sits in the repository")
-        .to_path_buf()
-}
-
-fn vv(args: &[&str]) -> u8 {
-    let mut full = vec!["vv"];
-    full.extend_from_slice(args);
-    tavi_vv::cli::main_with_args(full)
-}
-
-/// `vv run FILES... --out OUT --quiet`, as every run test calls it.
-fn vv_run(files: &[&Path], out: &Path) -> u8 {
-    let mut args: Vec<&str> = vec!["run"];
-    args.extend(files.iter().map(|f| f.to_str().unwrap()));
-    args.extend(["--out", out.to_str().unwrap(), "--quiet"]);
-    vv(&args)
-}
-
-fn results(dir: &Path) -> Value {
-    let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json written");
-    serde_json::from_str(&text).expect("results.json is JSON")
-}
-
-fn case<'a>(results: &'a Value, name: &str) -> &'a Value {
-    results["cases"]
-        .as_array()
-        .expect("cases")
-        .iter()
-        .find(|c| c["name"] == name)
-        .unwrap_or_else(|| panic!("no case {name} in {results:#}"))
-}
+use tavi_tests::{case, repo_root, results, vv, vv_run, write};
 
 /// Least-squares slope of ln e against ln h, recomputed here from the
 /// levels in results.json, independently of the harness's own fit.
@@ -155,12 +120,6 @@ why = "coarse levels; only checks the pipeline"
 
 const BOX_LEVELS: &str =
     "generator = \"box\"\nsize = [\"1 m\", \"1 m\", \"1 m\"]\ndivisions = [2, 3, 4]";
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
 
 /// Each kind of bad input becomes an errored case whose message names the
 /// file and the line, field or element; the good case beside them still

@@ -7,8 +7,10 @@
 //! folder, same level) run one after the other as child processes, so both
 //! are measured on the same machine under the same load. Each reports its
 //! own timer readings (set-up, assembly, solve, total from the mesh file to
-//! the solution); the parent adds the process wall time and the peak
-//! resident memory from `wait4`. One warm-up run of each per level is
+//! the solution) and its peak resident memory (`VmHWM` of
+//! `/proc/self/status`, which starts afresh at `exec`, unlike `ru_maxrss`,
+//! which Linux carries over from the parent); the parent adds the process
+//! wall time. One warm-up run of each per level is
 //! discarded (it fills FEniCSx's JIT cache and the page cache). Medians of
 //! the repetitions are reported, with the ratio FEniCSx / ours (above 1:
 //! we are faster).
@@ -78,7 +80,8 @@ impl BenchLevel {
     }
 }
 
-/// What a worker prints: one JSON line of its own timer readings.
+/// What a worker prints: one JSON line of its own timer readings and
+/// peak memory.
 #[derive(Debug, Deserialize, Serialize)]
 pub struct WorkerReport {
     pub label: String,
@@ -87,6 +90,20 @@ pub struct WorkerReport {
     pub assembly_s: f64,
     pub solve_s: f64,
     pub total_s: f64,
+    pub peak_rss_mib: f64,
+}
+
+/// This process's peak resident set size [MiB], from `VmHWM`.
+pub fn peak_rss_mib() -> Result<f64, String> {
+    let status = std::fs::read_to_string("/proc/self/status")
+        .map_err(|e| format!("/proc/self/status: {e}"))?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().strip_suffix("kB"))
+        .and_then(|kib| kib.trim().parse::<f64>().ok())
+        .map(|kib| kib / 1024.0)
+        .ok_or_else(|| "/proc/self/status has no VmHWM line".into())
 }
 
 /// Measures `case` against its external code, `repetitions` times per
@@ -144,7 +161,7 @@ fn measure(
                 .args(["--level", &label, "--bench"]);
             c
         };
-        let mut runs: [Vec<(WorkerReport, f64, f64)>; 2] = [vec![], vec![]];
+        let mut runs: [Vec<(WorkerReport, f64)>; 2] = [vec![], vec![]];
         for rep in 0..=repetitions {
             progress(&format!(
                 "{label}: {}",
@@ -187,9 +204,8 @@ fn check_python() -> Result<(), String> {
     }
 }
 
-/// Runs a worker, returning its report, its wall time [s] and its peak
-/// resident memory [MiB].
-fn run_worker(mut command: Command) -> Result<(WorkerReport, f64, f64), String> {
+/// Runs a worker, returning its report and its wall time [s].
+fn run_worker(mut command: Command) -> Result<(WorkerReport, f64), String> {
     let shown = format!(
         "{} {}",
         command.get_program().to_string_lossy(),
@@ -199,60 +215,23 @@ fn run_worker(mut command: Command) -> Result<(WorkerReport, f64, f64), String> 
             .collect::<Vec<_>>()
             .join(" ")
     );
-    command
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped());
     let start = Instant::now();
-    let child = command
-        .spawn()
-        .map_err(|e| format!("cannot start `{shown}`: {e}"))?;
-    let pid = child.id() as libc::pid_t;
-    let mut stdout = child.stdout.expect("piped");
-    let mut stderr = child.stderr.expect("piped");
-    // Read both pipes before reaping, so a chatty child cannot block on a
-    // full pipe; stderr on a thread of its own.
-    let err_reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        std::io::Read::read_to_string(&mut stderr, &mut s).map(|_| s)
-    });
-    let mut out = String::new();
-    std::io::Read::read_to_string(&mut stdout, &mut out)
-        .map_err(|e| format!("`{shown}`: reading its output: {e}"))?;
-    let err = err_reader
-        .join()
-        .expect("reader thread")
-        .unwrap_or_default();
-    let (status, peak_kib) = wait_with_peak_rss(pid).map_err(|e| format!("`{shown}`: {e}"))?;
+    let output = command
+        .output()
+        .map_err(|e| format!("cannot run `{shown}`: {e}"))?;
     let wall = start.elapsed().as_secs_f64();
-    if status != 0 {
+    if !output.status.success() {
         return Err(format!(
-            "`{shown}` exited with status {status}: {}",
-            err.trim()
+            "`{shown}` failed ({}): {}",
+            output.status,
+            String::from_utf8_lossy(&output.stderr).trim()
         ));
     }
+    let out = String::from_utf8_lossy(&output.stdout);
     let line = out.lines().last().unwrap_or_default();
     let report: WorkerReport = serde_json::from_str(line)
         .map_err(|e| format!("`{shown}` printed {line:?}, not a timing report: {e}"))?;
-    Ok((report, wall, peak_kib / 1024.0))
-}
-
-/// Reaps child `pid` with `wait4`, which also returns its resource usage:
-/// the exit status and the peak resident set size [KiB] (Linux reports
-/// `ru_maxrss` in KiB). The standard library offers no rusage of a child.
-fn wait_with_peak_rss(pid: libc::pid_t) -> Result<(i32, f64), String> {
-    let mut status = 0;
-    // SAFETY: `rusage` is plain data; wait4 writes it and `status`.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let reaped = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
-    if reaped != pid {
-        return Err(format!("wait4: {}", std::io::Error::last_os_error()));
-    }
-    let code = if libc::WIFEXITED(status) {
-        libc::WEXITSTATUS(status)
-    } else {
-        -libc::WTERMSIG(status)
-    };
-    Ok((code, usage.ru_maxrss as f64))
+    Ok((report, wall))
 }
 
 fn median(mut values: Vec<f64>) -> f64 {
@@ -265,15 +244,15 @@ fn median(mut values: Vec<f64>) -> f64 {
     }
 }
 
-fn medians(runs: &[(WorkerReport, f64, f64)]) -> Timing {
-    let of = |f: &dyn Fn(&(WorkerReport, f64, f64)) -> f64| median(runs.iter().map(f).collect());
+fn medians(runs: &[(WorkerReport, f64)]) -> Timing {
+    let of = |f: &dyn Fn(&(WorkerReport, f64)) -> f64| median(runs.iter().map(f).collect());
     Timing {
         setup_s: of(&|r| r.0.setup_s),
         assembly_s: of(&|r| r.0.assembly_s),
         solve_s: of(&|r| r.0.solve_s),
         total_s: of(&|r| r.0.total_s),
         wall_s: of(&|r| r.1),
-        peak_rss_mib: of(&|r| r.2),
+        peak_rss_mib: of(&|r| r.0.peak_rss_mib),
     }
 }
 
@@ -311,5 +290,6 @@ pub fn worker(case: &Case, folder: &Path, label: &str) -> Result<WorkerReport, S
         assembly_s: level.effort.assembly_s,
         solve_s: level.effort.solve_s,
         total_s: setup_s + level.effort.total_s,
+        peak_rss_mib: peak_rss_mib()?,
     })
 }

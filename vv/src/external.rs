@@ -129,6 +129,15 @@ impl ExternalOutputs {
         })
     }
 
+    /// Labels of the levels the outputs hold.
+    pub fn labels(&self) -> Vec<&str> {
+        self.results
+            .levels
+            .iter()
+            .map(|l| l.label.as_str())
+            .collect()
+    }
+
     /// The external level of label `label`.
     pub fn level(&self, label: &str) -> Option<&ExternalLevel> {
         self.results.levels.iter().find(|l| l.label == label)
@@ -149,15 +158,7 @@ impl ExternalOutputs {
         let theirs = self.level(label).ok_or_else(|| {
             file_error(
                 &results_path,
-                format!(
-                    "no level {label:?} (it has {}); regenerate the outputs for this case's levels",
-                    self.results
-                        .levels
-                        .iter()
-                        .map(|l| l.label.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
+                format!("no level {label:?} (it has {})", self.labels().join(", ")),
             )
         })?;
         if theirs.nodes != mesh.n_nodes() || theirs.cells != mesh.n_tets() {
@@ -225,7 +226,11 @@ impl ExternalOutputs {
     }
 
     /// The agreement record for the results.
-    pub fn summary(self, levels: Vec<LevelAgreement>) -> ExternalAgreement {
+    pub fn summary(
+        self,
+        levels: Vec<LevelAgreement>,
+        not_in_outputs: Vec<String>,
+    ) -> ExternalAgreement {
         ExternalAgreement {
             code: self.code,
             versions: self.provenance.versions,
@@ -233,6 +238,7 @@ impl ExternalOutputs {
             command: self.provenance.command,
             outputs: self.shown,
             levels,
+            not_in_outputs,
         }
     }
 }

@@ -89,6 +89,9 @@ pub struct ExternalAgreement {
     /// The outputs folder, as the case names it.
     pub outputs: String,
     pub levels: Vec<LevelAgreement>,
+    /// Levels of the case the outputs do not hold (not compared).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub not_in_outputs: Vec<String>,
 }
 
 /// One level's agreement.

@@ -1,6 +1,7 @@
 //! Solution of the symmetric positive-definite systems K u = f of linear
-//! statics: sparse Cholesky (faer, supernodal, AMD fill-reducing ordering)
-//! as the default, and Jacobi-preconditioned conjugate gradients for systems
+//! statics: sparse Cholesky (faer, supernodal; in the nested-dissection
+//! order of the mesh, or AMD) as the default, and Jacobi-preconditioned
+//! conjugate gradients for systems
 //! whose factor would not fit in memory.
 //!
 //! Both report their effort (factor size or iterations) and the relative
@@ -9,6 +10,7 @@
 use super::assembly::CscMatrix;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{SymmetricOrdering, factorize_symbolic_cholesky};
 use faer::{Conj, MatMut, Side, get_global_parallelism};
 use thiserror::Error;
@@ -25,7 +27,7 @@ pub enum LinearSolver {
 impl LinearSolver {
     pub fn describe(&self) -> String {
         match self {
-            LinearSolver::Cholesky => "sparse Cholesky (faer, supernodal, AMD ordering)".into(),
+            LinearSolver::Cholesky => "sparse Cholesky (faer, supernodal; nested-dissection order from the mesh, AMD without one)".into(),
             LinearSolver::ConjugateGradient {
                 relative_tolerance, ..
             } => {
@@ -63,14 +65,26 @@ pub struct SolveStats {
     pub relative_residual: f64,
 }
 
-/// Solves K u = f for symmetric positive-definite K stored in full.
+/// Solves K u = f for symmetric positive-definite K stored in full; the
+/// Cholesky factorisation orders the unknowns by AMD.
 pub fn solve(
     k: &CscMatrix,
     f: &[f64],
     solver: LinearSolver,
 ) -> Result<(Vec<f64>, SolveStats), SolveError> {
+    solve_ordered(k, f, solver, None)
+}
+
+/// As [`solve`], with the Cholesky elimination order given: `order[i]` is
+/// the unknown eliminated i-th (e.g. [`super::ordering::nested_dissection`]).
+pub fn solve_ordered(
+    k: &CscMatrix,
+    f: &[f64],
+    solver: LinearSolver,
+    order: Option<&[usize]>,
+) -> Result<(Vec<f64>, SolveStats), SolveError> {
     let (u, mut stats) = match solver {
-        LinearSolver::Cholesky => cholesky(k, f)?,
+        LinearSolver::Cholesky => cholesky(k, f, order)?,
         LinearSolver::ConjugateGradient {
             relative_tolerance,
             max_iterations,
@@ -97,16 +111,27 @@ pub fn relative_residual(k: &CscMatrix, u: &[f64], f: &[f64]) -> f64 {
     if norm_f > 0.0 { r / norm_f } else { r }
 }
 
-fn cholesky(k: &CscMatrix, f: &[f64]) -> Result<(Vec<f64>, SolveStats), SolveError> {
+fn cholesky(
+    k: &CscMatrix,
+    f: &[f64],
+    order: Option<&[usize]>,
+) -> Result<(Vec<f64>, SolveStats), SolveError> {
     let a = k.as_faer();
     let par = get_global_parallelism();
-    let symbolic = factorize_symbolic_cholesky(
-        a.symbolic(),
-        Side::Lower,
-        SymmetricOrdering::Amd,
-        Default::default(),
-    )
-    .map_err(|e| SolveError::Factorization(format!("{e:?}")))?;
+    let inverse: Vec<usize> = order.map_or_else(Vec::new, |order| {
+        let mut inverse = vec![0; order.len()];
+        for (position, &unknown) in order.iter().enumerate() {
+            inverse[unknown] = position;
+        }
+        inverse
+    });
+    let ordering = match order {
+        Some(order) => SymmetricOrdering::Custom(PermRef::new_checked(order, &inverse, k.n)),
+        None => SymmetricOrdering::Amd,
+    };
+    let symbolic =
+        factorize_symbolic_cholesky(a.symbolic(), Side::Lower, ordering, Default::default())
+            .map_err(|e| SolveError::Factorization(format!("{e:?}")))?;
     let mut factor = vec![0.0; symbolic.len_val()];
     let mut numeric_mem =
         MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));

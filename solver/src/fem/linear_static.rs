@@ -9,8 +9,9 @@
 use super::assembly::{assemble, node_graph};
 use super::dofs::DofMap;
 use super::linear_elastic::LinearElastic;
-use super::linear_solver::{LinearSolver, SolveError, SolveStats, solve};
+use super::linear_solver::{LinearSolver, SolveError, SolveStats, solve_ordered};
 use super::load::{BodyForce, LoadError, TractionField, body_force_vector, traction_vector};
+use super::ordering::nested_dissection;
 use super::p1::P1Tet;
 use crate::mesh::TetMesh;
 use crate::mesh::quality::{self, MeshError};
@@ -144,7 +145,10 @@ pub fn solve_linear_static(
     add(&mut rhs, &lifting);
     let assembly_s = start.elapsed().as_secs_f64();
     let start = Instant::now();
-    let (unknowns, stats) = solve(&k, &rhs, problem.solver)?;
+    // The elimination order is part of the factorisation's cost.
+    let order = matches!(problem.solver, LinearSolver::Cholesky)
+        .then(|| nested_dissection(mesh, &graph, dofs));
+    let (unknowns, stats) = solve_ordered(&k, &rhs, problem.solver, order.as_deref())?;
     let solve_s = start.elapsed().as_secs_f64();
     let displacement = dofs.expand(&unknowns);
     check_finite(mesh, "displacement", &displacement)?;

@@ -8,5 +8,6 @@ pub mod linear_solver;
 pub mod linear_static;
 pub mod load;
 pub mod norms;
+pub mod ordering;
 pub mod p1;
 pub mod quadrature;

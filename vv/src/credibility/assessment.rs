@@ -159,6 +159,7 @@ mod tests {
             artifacts: vec![],
             comparisons: vec![],
             external: None,
+            bench: None,
         }
     }
 

@@ -194,12 +194,14 @@ impl super::Drawable for Scaling<'_> {
             .y_label_area_size(80)
             .build_cartesian_2d(
                 (x0 / 1.5..x1 * 1.5).log_scale(),
-                (y0 / 2.0..y1 * 1e3).log_scale(),
+                (y0 / 2.0..y1 * 30.0).log_scale(),
             )?;
         chart
             .configure_mesh()
             .x_desc("unknowns N")
             .y_desc("time [s] (median)")
+            .x_label_formatter(&|&x| super::plot::tick_label(x))
+            .y_label_formatter(&|&y| super::plot::tick_label(y))
             .label_style((FAMILY, 14))
             .axis_desc_style((FAMILY, 16))
             .light_line_style(TRANSPARENT)

@@ -50,6 +50,13 @@ pub(super) fn agreement_markdown(out: &mut String, a: &ExternalAgreement) {
             sig(l.exact_rel_l2, 3)
         ));
     }
+    if !a.not_in_outputs.is_empty() {
+        out.push_str(&format!(
+            "\nNot compared (no {} output): {}.\n",
+            a.code,
+            a.not_in_outputs.join(", ")
+        ));
+    }
     let names = scalar_names(a);
     if names.is_empty() {
         return;
@@ -94,6 +101,13 @@ pub(super) fn agreement_html(page: &mut String, a: &ExternalAgreement) {
         ));
     }
     page.push_str("</table>\n");
+    if !a.not_in_outputs.is_empty() {
+        page.push_str(&format!(
+            "<p class=\"meta\">Not compared (no {} output): {}.</p>\n",
+            esc(&a.code),
+            esc(&a.not_in_outputs.join(", "))
+        ));
+    }
     let names = scalar_names(a);
     if names.is_empty() {
         return;

@@ -304,7 +304,7 @@ fn decade(x: f64) -> f64 {
 
 /// Tick label of a log axis: `2e-2` at mantissas 1, 2 and 5, empty at the
 /// other ticks, which would crowd each other near the top of a decade.
-fn tick_label(x: f64) -> String {
+pub(super) fn tick_label(x: f64) -> String {
     let mantissa = x / 10f64.powf(decade(x));
     let nearest = mantissa.round();
     if (mantissa - nearest).abs() < 1e-6 && [1.0, 2.0, 5.0, 10.0].contains(&nearest) {

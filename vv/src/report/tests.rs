@@ -141,6 +141,7 @@ fn sample() -> RunResults {
         }],
         comparisons: vec![],
         external: None,
+        bench: None,
     };
     let errored = CaseResult {
         name: "broken".into(),
@@ -154,6 +155,7 @@ fn sample() -> RunResults {
         artifacts: vec![],
         comparisons: vec![],
         external: None,
+        bench: None,
     };
     RunResults {
         schema_version: SCHEMA_VERSION,

@@ -117,6 +117,10 @@ pub fn run(
         };
     let mut levels = Vec::new();
     let mut agreement = Vec::new();
+    // Levels the external outputs lack (a nightly level, say) are listed,
+    // not compared; outputs that share no level with the case are an error.
+    let mut not_in_outputs = Vec::new();
+    let mut compared_h = Vec::new();
     let mut finest = None;
     for (index, spec) in case.levels.iter().enumerate() {
         let label = spec.label();
@@ -128,6 +132,12 @@ pub fn run(
         let mesh = build_mesh(case, index)?;
         let (level, displacement) = solve_level(case, problem, &mesh, &label, material)?;
         if let Some(reference) = &reference {
+            if reference.level(&label).is_none() {
+                not_in_outputs.push(label.clone());
+                levels.push(level);
+                finest = Some((mesh, displacement));
+                continue;
+            }
             let exact: Vec<f64> = mesh
                 .nodes
                 .iter()
@@ -142,11 +152,27 @@ pub fn run(
                     CaseError::new(&case.path, "", None, format!("external.outputs: {e}"))
                 })?;
             agreement.push(compared);
+            compared_h.push(level.h);
         }
         levels.push(level);
         finest = Some((mesh, displacement));
     }
     let (mesh, displacement) = finest.expect("a case has at least one level");
+    if let Some(reference) = &reference
+        && agreement.is_empty()
+    {
+        return Err(CaseError::new(
+            &case.path,
+            "",
+            None,
+            format!(
+                "external.outputs: {}: none of the case's levels ({}) is among the outputs' levels ({}); regenerate them (reference/fenicsx/regenerate.sh)",
+                reference.dir.join("results.json").display(),
+                not_in_outputs.join(", "),
+                reference.labels().join(", ")
+            ),
+        ));
+    }
     let error_degree = case.file.solver.error_quadrature;
 
     let mut measured = BTreeMap::new();
@@ -263,7 +289,7 @@ pub fn run(
         )?);
     }
     if let Some(reference) = &reference {
-        external::measure(reference, &agreement, &h, &mut measured);
+        external::measure(reference, &agreement, &compared_h, &mut measured);
     }
 
     let quantities = case.judge(&measured)?;
@@ -303,7 +329,7 @@ pub fn run(
             gci,
         }],
         artifacts,
-        external: reference.map(|r| r.summary(agreement)),
+        external: reference.map(|r| r.summary(agreement, not_in_outputs)),
     })
 }
 
