@@ -9,40 +9,14 @@ use std::io::{Read, Write};
 use std::path::Path;
 use tavi_tests::{case, repo_root, results, vv_run, write};
 
-/// The Lamé case on its two coarsest levels, against `outputs`.
+/// The Lamé case on its two coarsest levels (tests/data/lame-small.toml),
+/// against `outputs`.
 fn lame_case(outputs: &Path) -> String {
-    format!(
-        r#"name = "lame-small"
-description = "two coarse levels of the shipped Lamé case"
-kind = "lame-cylinder"
-[mesh]
-generator = "tube"
-inner_radius = "10 mm"
-outer_radius = "20 mm"
-length = "5 mm"
-divisions = [[32, 4, 2], [48, 6, 3]]
-[material]
-model = "linear-elastic"
-youngs_modulus = "2 MPa"
-poissons_ratio = 0.3
-[lame]
-pressure = "16 kPa"
-[external]
-code = "fenicsx"
-outputs = "{}"
-script = "{}"
-[[expect]]
-quantity = "fenicsx.displacement.rel_l2.max"
-reference = 0.0
-source = "FEniCSx on the same meshes"
-abs_tolerance = 1e-12
-why = "same discrete system, direct solvers"
-"#,
-        outputs.display(),
-        repo_root()
-            .join("reference/fenicsx/lame_cylinder.py")
-            .display()
-    )
+    let script = repo_root().join("reference/fenicsx/lame_cylinder.py");
+    std::fs::read_to_string(repo_root().join("tests/data/lame-small.toml"))
+        .unwrap()
+        .replace("@OUTPUTS@", outputs.to_str().unwrap())
+        .replace("@SCRIPT@", script.to_str().unwrap())
 }
 
 fn read_gz(path: &Path) -> String {
@@ -57,6 +31,15 @@ fn write_gz(path: &Path, text: &str) {
     let mut e = GzEncoder::new(std::fs::File::create(path).unwrap(), Compression::fast());
     e.write_all(text.as_bytes()).unwrap();
     e.finish().unwrap();
+}
+
+/// The error message of the errored case of the run in `out`.
+fn error_of(out: &Path) -> String {
+    let r = results(out);
+    case(&r, "lame-small")["error"]
+        .as_str()
+        .unwrap_or_else(|| panic!("not errored: {r:#}"))
+        .to_string()
 }
 
 /// A copy of the committed Lamé outputs, to tamper with.
@@ -143,10 +126,7 @@ fn outputs_of_another_mesh_are_refused_with_file_and_line() {
     let case_text = lame_case(&outputs).replace("[[32, 4, 2], [48, 6, 3]]", "[[40, 5, 3]]");
     let file = write(dir.path(), "lame.toml", &case_text);
     assert_eq!(vv_run(&[&file], &out), 1);
-    let error = case(&results(&out), "lame-small")["error"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let error = error_of(&out);
     assert!(
         error.contains("results.json") && error.contains("none of the case's levels (40x5x3)"),
         "{error}"
@@ -156,10 +136,7 @@ fn outputs_of_another_mesh_are_refused_with_file_and_line() {
     let case_text = lame_case(&dir.path().join("nowhere"));
     let file = write(dir.path(), "lame.toml", &case_text);
     assert_eq!(vv_run(&[&file], &out), 1);
-    let error = case(&results(&out), "lame-small")["error"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let error = error_of(&out);
     assert!(
         error.contains("nowhere/results.json") && error.contains("regenerate"),
         "{error}"

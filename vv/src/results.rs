@@ -194,7 +194,8 @@ pub struct Level {
     /// Number of unknowns solved for (free degrees of freedom).
     pub dofs: usize,
     /// Error norms against the exact field, keyed by norm (`L2` [m], `H1` [1]
-    /// seminorm, `energy` [J^(1/2)]).
+    /// seminorm, `energy` [J^(1/2)]), and relative errors [1] of the study
+    /// scalars whose exact value is known (`inner_hoop_stress`, …).
     pub errors: BTreeMap<String, f64>,
     /// Scalars the case measures (SI units), keyed by name.
     pub scalars: BTreeMap<String, f64>,

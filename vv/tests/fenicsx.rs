@@ -138,35 +138,16 @@ fn bench_times_both_codes_side_by_side() {
     }
     let dir = tempfile::tempdir().unwrap();
     let reference = root().join("reference/fenicsx");
-    let case_text = format!(
-        r#"name = "lame-cylinder"
-description = "the shipped Lamé case on its two coarsest levels"
-kind = "lame-cylinder"
-[mesh]
-generator = "tube"
-inner_radius = "10 mm"
-outer_radius = "20 mm"
-length = "5 mm"
-divisions = [[32, 4, 2], [48, 6, 3]]
-[material]
-model = "linear-elastic"
-youngs_modulus = "2 MPa"
-poissons_ratio = 0.3
-[lame]
-pressure = "16 kPa"
-[external]
-code = "fenicsx"
-outputs = "{0}/lame-cylinder"
-script = "{0}/lame_cylinder.py"
-[[expect]]
-quantity = "fenicsx.displacement.rel_l2.max"
-reference = 0.0
-source = "FEniCSx on the same meshes"
-abs_tolerance = 1e-12
-why = "same discrete system, direct solvers"
-"#,
-        reference.display()
-    );
+    let case_text = std::fs::read_to_string(root().join("tests/data/lame-small.toml"))
+        .unwrap()
+        .replace(
+            "@OUTPUTS@",
+            reference.join("lame-cylinder").to_str().unwrap(),
+        )
+        .replace(
+            "@SCRIPT@",
+            reference.join("lame_cylinder.py").to_str().unwrap(),
+        );
     let case_file = dir.path().join("lame.toml");
     std::fs::write(&case_file, case_text).unwrap();
     let out = dir.path().join("run");
@@ -203,7 +184,7 @@ why = "same discrete system, direct solvers"
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("Speed against FEniCSx"), "{report}");
-    assert!(out.join("figures/lame-cylinder-bench.svg").is_file());
+    assert!(out.join("figures/lame-small-bench.svg").is_file());
 
     let standalone = dir.path().join("bench");
     let b = vv(&[
@@ -216,7 +197,7 @@ why = "same discrete system, direct solvers"
     ]);
     assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
     assert!(String::from_utf8_lossy(&b.stdout).contains("FEniCSx/vv"));
-    for file in ["bench.json", "bench.md", "figures/lame-cylinder-bench.png"] {
+    for file in ["bench.json", "bench.md", "figures/lame-small-bench.png"] {
         assert!(standalone.join(file).is_file(), "{file}");
     }
 }

@@ -5,7 +5,7 @@
 //! mesh tends to k ≈ 2).
 
 use super::html::{esc, sig};
-use super::plot::{FAMILY, PALETTE, register_font};
+use super::plot::{FAMILY, PALETTE, legend, register_font};
 use super::{ReportError, file_safe, write_atomic, write_figure};
 use crate::bench::{Bench, BenchLevel, Timing};
 use crate::verification::convergence::least_squares_order;
@@ -56,7 +56,7 @@ pub(super) fn headline(bench: &Bench) -> String {
     });
     let faster = ratios.iter().filter(|&&r| r > 1.0).count();
     format!(
-        "{} / vv, end to end (process wall, median of {}): {}× to {}×; vv faster on {} of {} levels. Both on {}, {}.",
+        "{} / vv, end to end (process wall, median of {}): {}× to {}×; vv faster on {} of {} levels. Both on {}, {}, on the same mesh files and discrete problem (see the agreement), so at equal accuracy.",
         bench.code,
         bench.repetitions,
         sig(lo, 3),
@@ -154,7 +154,16 @@ pub(super) fn bench_plot(bench: &Bench, svg: &Path, png: &Path) -> Result<bool, 
 struct Scaling<'a>(&'a Bench);
 
 impl super::Drawable for Scaling<'_> {
-    fn draw_on<DB: DrawingBackend>(
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        self.draw_chart(root).map_err(|e| e.to_string())
+    }
+}
+
+impl Scaling<'_> {
+    fn draw_chart<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
@@ -229,13 +238,7 @@ impl super::Drawable for Scaling<'_> {
                 chart.draw_series(points.into_iter().map(|p| Cross::new(p, 5, style)))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FAMILY, 14))
-            .draw()
+        legend(&mut chart)
     }
 }
 

@@ -4,8 +4,8 @@
 //! so a reader sees both how far apart the curves are and how far apart
 //! two samples of the same size would be by chance.
 
-use super::plot::{FAMILY, PALETTE, SIZE, register_font};
-use super::{ReportError, commit, create_parent, temporary_path, write_atomic};
+use super::plot::{FAMILY, PALETTE, SIZE, legend, register_font};
+use super::{ReportError, write_figure};
 use crate::results::{Comparison, Curve};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -24,23 +24,18 @@ pub fn cdf_plot(comparison: &Comparison, svg: &Path, png: &Path) -> Result<(), R
             format!("comparison '{}' has an empty curve", comparison.quantity),
         ));
     }
-    let mut text = String::new();
+    write_figure(&Cdf(comparison), svg, png)
+}
+
+struct Cdf<'a>(&'a Comparison);
+
+impl super::Drawable for Cdf<'_> {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
     {
-        let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();
-        draw(comparison, &root).map_err(|e| error(svg, e))?;
+        draw(self.0, root)
     }
-    write_atomic(svg, text.as_bytes())?;
-    create_parent(png)?;
-    let tmp = temporary_path(png);
-    let drawn = {
-        let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
-        draw(comparison, &root)
-    };
-    if let Err(message) = drawn {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(error(&tmp, message));
-    }
-    commit(&tmp, png)
 }
 
 /// Value of a piecewise-linear curve at `x` (flat outside its range), for
@@ -136,15 +131,8 @@ where
                 .label(format!("{} ({}, n = {})", curve.label, curve.kind, curve.n))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FAMILY, 14))
-            .draw()?;
-        bottom.draw(&Text::new(caption(c), (70, 5), (FAMILY, 15)))?;
-        root.present()
+        legend(&mut chart)?;
+        bottom.draw(&Text::new(caption(c), (70, 5), (FAMILY, 15)))
     };
     inner().map_err(|e| e.to_string())
 }

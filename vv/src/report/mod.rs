@@ -219,10 +219,13 @@ pub(crate) fn file_safe(name: &str) -> String {
 /// A figure that can be drawn on any plotters backend, so one description
 /// gives both the SVG and the PNG.
 trait Drawable {
+    /// Draws on `root`; [`write_figure`] presents it.
     fn draw_on<DB: plotters::prelude::DrawingBackend>(
         &self,
         root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), plotters::prelude::DrawingAreaErrorKind<DB::ErrorType>>;
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static;
 }
 
 /// Draws `figure` as SVG to `svg` and as PNG to `png` (800 × 600), each
@@ -238,8 +241,8 @@ fn write_figure(figure: &impl Drawable, svg: &Path, png: &Path) -> Result<(), Re
         let root = SVGBackend::with_string(&mut text, plot::SIZE).into_drawing_area();
         figure
             .draw_on(&root)
-            .and_then(|()| root.present())
-            .map_err(|e| error(svg, e.to_string()))?;
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
+            .map_err(|e| error(svg, e))?;
     }
     write_atomic(svg, text.as_bytes())?;
     create_parent(png)?;
@@ -249,8 +252,7 @@ fn write_figure(figure: &impl Drawable, svg: &Path, png: &Path) -> Result<(), Re
         let root = BitMapBackend::new(&tmp, plot::SIZE).into_drawing_area();
         figure
             .draw_on(&root)
-            .and_then(|()| root.present())
-            .map_err(|e| e.to_string())
+            .and_then(|()| root.present().map_err(|e| e.to_string()))
     };
     if let Err(message) = drawn {
         let _ = fs::remove_file(&tmp);

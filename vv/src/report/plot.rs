@@ -2,7 +2,7 @@
 //! dashed line of the a-priori order through the finest level, so a reader
 //! sees at a glance whether the observed slope matches theory.
 
-use super::{ReportError, commit, create_parent, positive, temporary_path, write_atomic};
+use super::{ReportError, positive, write_figure};
 use crate::results::Study;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -53,30 +53,7 @@ pub fn convergence_plot(study: &Study, svg: &Path, png: &Path) -> Result<(), Rep
         ),
     })?;
 
-    let mut text = String::new();
-    {
-        let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();
-        figure.draw(root).map_err(|message| ReportError::Plot {
-            path: svg.to_path_buf(),
-            message,
-        })?;
-    }
-    write_atomic(svg, text.as_bytes())?;
-
-    create_parent(png)?;
-    let tmp = temporary_path(png);
-    // The backend writes the file when presented (or dropped), so the
-    // result is inspected only after `root` is gone.
-    let drawn = {
-        let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
-        figure.draw(root)
-    };
-    if let Err(message) = drawn {
-        // Best effort: the drawing error is the one worth reporting.
-        let _ = std::fs::remove_file(&tmp);
-        return Err(ReportError::Plot { path: tmp, message });
-    }
-    commit(&tmp, png)
+    write_figure(&figure, svg, png)
 }
 
 /// Whether [`convergence_plot`] has anything to draw for `study`: at least
@@ -96,6 +73,15 @@ pub(super) fn register_font() -> Result<(), ReportError> {
         Err(ReportError::Font {
             path: FONT_FILE.into(),
         })
+    }
+}
+
+impl super::Drawable for Figure {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        self.draw_chart(root).map_err(|e| e.to_string())
     }
 }
 
@@ -172,6 +158,18 @@ impl Figure {
         let y_range = padded(all().map(|p| p.1), 2.0)?;
         let entries = series.len() + series.iter().filter(|s| s.reference.is_some()).count();
         let y_range = with_legend_room(y_range, entries);
+        // With mixed units each legend entry carries its own, and the axis
+        // title stays short enough to fit.
+        let distinct: BTreeSet<Option<&str>> = units.iter().map(|u| u.1).collect();
+        if distinct.len() > 1 {
+            for (s, (_, unit)) in series.iter_mut().zip(&units) {
+                if let Some(unit) = unit
+                    && let Some((norm, rest)) = s.label.split_once(':')
+                {
+                    s.label = format!("{norm} [{unit}]:{rest}");
+                }
+            }
+        }
         Some(Figure {
             title: format!("Convergence: {}", study.name),
             y_desc: y_desc(&units),
@@ -181,19 +179,8 @@ impl Figure {
         })
     }
 
-    /// Draws the figure on `root` and presents it (writes the backend's output).
-    fn draw<DB>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>
-    where
-        DB: DrawingBackend,
-        DB::ErrorType: 'static,
-    {
-        self.draw_on(&root)
-            .and_then(|()| root.present())
-            .map_err(|e| e.to_string())
-    }
-
     /// Draws axes, series, reference lines and legend on `root`.
-    fn draw_on<DB>(
+    fn draw_chart<DB>(
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
@@ -237,33 +224,35 @@ impl Figure {
                     });
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FAMILY, 14))
-            .draw()
+        legend(&mut chart)
     }
 }
 
-/// y-axis title with units: `error norm [m]` when every norm shares a
-/// unit, otherwise each norm with its own (`L2 [m], H1 [1]`); a norm with
-/// no fitted order has no recorded unit and is listed bare.
+/// The legend every figure of the report draws: upper left, on a
+/// translucent white box with a black border.
+pub(super) fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font((FAMILY, 14))
+        .draw()
+}
+
+/// y-axis title: `error norm [m]` when every norm shares a unit, otherwise
+/// `error (units in the legend)`, each legend entry naming its own.
 fn y_desc(units: &[(&str, Option<&str>)]) -> String {
     let distinct: BTreeSet<Option<&str>> = units.iter().map(|u| u.1).collect();
     match (distinct.len(), distinct.first()) {
         (1, Some(Some(unit))) => format!("error norm [{unit}]"),
-        _ => {
-            let each: Vec<String> = units
-                .iter()
-                .map(|(norm, unit)| match unit {
-                    Some(unit) => format!("{norm} [{unit}]"),
-                    None => norm.to_string(),
-                })
-                .collect();
-            format!("error norm ({})", each.join(", "))
-        }
+        _ => "error (units in the legend)".into(),
     }
 }
 

@@ -206,11 +206,11 @@ fn render_writes_figures_tables_and_page() {
 
     let svg = String::from_utf8(read(&dir.path().join(paths[0]))).unwrap();
     assert!(svg.starts_with("<svg"));
-    assert!(svg.contains("L2: observed 2.00 (expected 2)"), "{svg}");
-    assert!(svg.contains("H1: observed 1.00 (expected 1)"));
+    assert!(svg.contains("L2 [m]: observed 2.00 (expected 2)"), "{svg}");
+    assert!(svg.contains("H1 [1]: observed 1.00 (expected 1)"));
     assert!(svg.contains("L2 reference: slope 2"));
     assert!(svg.contains("h [m]"));
-    assert!(svg.contains("error norm (H1 [1], L2 [m])"));
+    assert!(svg.contains("error (units in the legend)"));
 
     let png = read(&dir.path().join(paths[1]));
     assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"));

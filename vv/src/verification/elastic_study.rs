@@ -75,8 +75,8 @@ pub trait ExactElasticity: Sync {
     /// so that Richardson's limit can be held to it (true of a continuum
     /// quantity; false of an integral over each level's own polygonal domain).
     fn exact_is_level_independent(&self, name: &str) -> bool;
-    /// The a-priori order of |φ_h − φ| for scalar `name`, when the study
-    /// should fit one.
+    /// The a-priori order of the relative error |φ_h − φ|/|φ| of scalar
+    /// `name`, and its unit (1), when the study should fit one.
     fn scalar_order(&self, name: &str) -> Option<(f64, &'static str)>;
     /// What the VTU file of the finest level holds, for the artifact list.
     fn describe_fields(&self) -> &'static str;
@@ -138,14 +138,7 @@ pub fn run(
                 finest = Some((mesh, displacement));
                 continue;
             }
-            let exact: Vec<f64> = mesh
-                .nodes
-                .iter()
-                .flat_map(|x| {
-                    let v = problem.displacement(x);
-                    [v.x, v.y, v.z]
-                })
-                .collect();
+            let exact = nodal_exact(problem, &mesh);
             let compared = reference
                 .compare_level(&label, &mesh, &displacement, &exact, &level)
                 .map_err(|e| {
@@ -463,7 +456,8 @@ pub fn solve_level(
         if problem.scalar_order(name).is_some()
             && let Some((exact, _)) = problem.exact_scalar(name, mesh, error_degree)
         {
-            errors.insert(name.to_string(), (value - exact).abs());
+            // Relative, so scalars of any unit share the convergence plot.
+            errors.insert(name.to_string(), ((value - exact) / exact).abs());
         }
         scalars.insert(name.to_string(), value);
     }
@@ -489,6 +483,17 @@ pub fn solve_level(
     Ok((level, solution.displacement))
 }
 
+/// The exact displacement at every node, three components per node.
+fn nodal_exact(problem: &dyn ExactElasticity, mesh: &TetMesh) -> Vec<f64> {
+    mesh.nodes
+        .iter()
+        .flat_map(|x| {
+            let v = problem.displacement(x);
+            [v.x, v.y, v.z]
+        })
+        .collect()
+}
+
 fn write_fields(
     path: &Path,
     mesh: &TetMesh,
@@ -499,14 +504,7 @@ fn write_fields(
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    let exact: Vec<f64> = mesh
-        .nodes
-        .iter()
-        .flat_map(|x| {
-            let v = problem.displacement(x);
-            [v.x, v.y, v.z]
-        })
-        .collect();
+    let exact = nodal_exact(problem, mesh);
     let error: Vec<f64> = u.iter().zip(&exact).map(|(a, b)| a - b).collect();
     let stresses = element_stresses(mesh, materials, u);
     let stress: Vec<f64> = stresses

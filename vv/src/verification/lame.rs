@@ -238,8 +238,8 @@ impl ExactElasticity for LameCylinder {
 
     fn scalar_order(&self, name: &str) -> Option<(f64, &'static str)> {
         match name {
-            "inner_radial_displacement" => Some((2.0, "m")),
-            "inner_hoop_stress" => Some((1.0, "Pa")),
+            "inner_radial_displacement" => Some((2.0, "1")),
+            "inner_hoop_stress" => Some((1.0, "1")),
             _ => None,
         }
     }
