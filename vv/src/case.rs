@@ -535,7 +535,8 @@ pub fn parse(path: &Path, source: String, tier: Tier) -> Result<Case, CaseError>
             let any_cohort = c.simulated_cohort.is_some()
                 || c.comparator_cohort.is_some()
                 || c.quantities.is_some();
-            if !((published && !any_cohort) || (cohorts && !any_published)) {
+            let one_kind = (published && !any_cohort) || (cohorts && !any_published);
+            if !one_kind {
                 return Err(CaseError::new(
                     path,
                     &source,
@@ -802,7 +803,7 @@ pub fn parse(path: &Path, source: String, tier: Tier) -> Result<Case, CaseError>
     let pressure = match &file.lame {
         Some(lame) => {
             let p = unit(&lame.pressure, "lame.pressure", Dimension::PRESSURE)?;
-            if !(p > 0.0) {
+            if p.is_nan() || p <= 0.0 {
                 return Err(at(
                     lame.pressure.span(),
                     "lame.pressure",

@@ -33,12 +33,11 @@ fn fenicsx() -> bool {
 }
 
 fn vv(args: &[&str]) -> std::process::Output {
-    let output = Command::new(env!("CARGO_BIN_EXE_vv"))
+    Command::new(env!("CARGO_BIN_EXE_vv"))
         .current_dir(root())
         .args(args)
         .output()
-        .expect("vv runs");
-    output
+        .expect("vv runs")
 }
 
 fn json(path: &Path) -> Value {

@@ -248,13 +248,13 @@ fn row(
         Some(sd) => Some(measure(sd, "sd")?),
     };
     let row_n = r.n.as_ref().map(|k| positive(k, at)).transpose()?;
-    if let (Some(k), Some(total), Some(span)) = (row_n, n, r.n.as_ref().map(Spanned::span)) {
-        if k > total {
-            return Err(at(
-                span,
-                format!("row n = {k} exceeds the dataset's n = {total}"),
-            ));
-        }
+    if let (Some(k), Some(total), Some(span)) = (row_n, n, r.n.as_ref().map(Spanned::span))
+        && k > total
+    {
+        return Err(at(
+            span,
+            format!("row n = {k} exceeds the dataset's n = {total}"),
+        ));
     }
     Ok(Row {
         label: r.label.into_inner(),

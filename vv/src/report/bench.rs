@@ -18,8 +18,11 @@ pub(super) fn bench_stem(case: &str) -> String {
     format!("{}-bench", file_safe(case))
 }
 
-/// Phases shown, with how to read each from a [`Timing`].
-const PHASES: [(&str, fn(&Timing) -> f64); 4] = [
+/// A phase's name and how to read it from a [`Timing`].
+type Phase = (&'static str, fn(&Timing) -> f64);
+
+/// Phases shown.
+const PHASES: [Phase; 4] = [
     ("assembly", |t| t.assembly_s),
     ("solve", |t| t.solve_s),
     ("total", |t| t.total_s),

@@ -12,8 +12,11 @@ use super::{Arms, Section};
 use crate::clinical::Source;
 use crate::reproduce::{Cell, ReproduceError, inputs};
 
+/// A reading's description and its value from (simulated, echo) means.
+type Reading = (&'static str, fn(f64, f64) -> f64);
+
 /// |sim − echo| ÷ a denominator: the readings of "relative error" tried.
-const READINGS: [(&str, fn(f64, f64) -> f64); 3] = [
+const READINGS: [Reading; 3] = [
     ("|Δ mean| ÷ echo mean", |s, e| (s - e).abs() / e),
     ("|Δ mean| ÷ simulated mean", |s, e| (s - e).abs() / s),
     ("|Δ mean| ÷ mean of both", |s, e| {
