@@ -11,10 +11,11 @@
 //! their exact coordinates, and one that does not match is an error naming
 //! the file and line.
 //!
-//! With P1 elements on identical meshes both codes assemble the same
-//! discrete system; their solutions differ by the quadrature of non-
-//! polynomial loads and the linear solvers' rounding only. The case states
-//! how close that must be.
+//! With P1 elements on identical meshes, and loads integrated by the same
+//! rules, both codes assemble the same discrete system and their solutions
+//! differ by the linear solvers' rounding only; with different rules, by
+//! the quadrature error of the loads as well. The case states how close
+//! that must be.
 
 use crate::case::External;
 use crate::compare::Measured;

@@ -17,7 +17,13 @@
 //! with `|T|` the element's area or volume.
 //!
 //! Sources:
-//! - degree ≤ 1 and 3 ..= [`MAX_DEGREE`]: A. Grundmann and H. M. Möller,
+//! - degree 4 and 5, positive weights: on the tetrahedron the 15-point rule
+//!   6 of P. Keast, "Moderate-degree tetrahedral quadrature formulas",
+//!   Comput. Methods Appl. Mech. Engrg. 55:339–348, 1986; on the triangle the
+//!   7-point rule of J. Radon, Monatsh. Math. 52:286–300, 1948 (Dunavant's
+//!   degree-5 rule). These are also FFCx's default rules of degree 5, so a
+//!   load integrated here and in FEniCSx at that degree is the same sum.
+//! - degree ≤ 1, 3 and 6 ..= [`MAX_DEGREE`]: A. Grundmann and H. M. Möller,
 //!   "Invariant integration formulas for the n-simplex by combinatorial
 //!   methods", SIAM J. Numer. Anal. 15(2):282–290, 1978 (Theorem 4). The
 //!   family of index `s` is exact for degree `2s + 1`, has all points strictly
@@ -88,10 +94,14 @@ impl<const N: usize> Rule<N> {
 /// Degree 0 and 1: the centroid (1 point). Degree 2: the positive 4-point
 /// rule of Hammer, Marlowe & Stroud (1956), Keast (1986) rule 2, with points
 /// the permutations of `(a, b, b, b)`, `a = (5 + 3√5)/20`, `b = (5 − √5)/20`,
-/// weights 1/4. Degree 3 ..= 13: the Grundmann–Möller (1978) rule of index
-/// `s = ⌊degree/2⌋`, exact to degree `2s + 1`, with 5, 15, 35, 70, 126, 210
-/// points for `s = 1..=6` and weights of both signs, which is fine for error
-/// norms and load vectors but not for lumped mass matrices.
+/// weights 1/4. Degree 4 and 5: Keast's (1986) rule 6, 15 points with
+/// positive weights (Grundmann–Möller's has 15 too, with mixed signs): the
+/// centroid, the face centroids' orbit `(0, ⅓, ⅓, ⅓)`, the orbit of
+/// `(8/11, 1/11, 1/11, 1/11)` and the six permutations of `(a, a, b, b)`,
+/// `a + b = ½`. Degree 3 and 6 ..= 13: the Grundmann–Möller (1978) rule of
+/// index `s = ⌊degree/2⌋`, exact to degree `2s + 1`, with 5, 15, 35, 70,
+/// 126, 210 points for `s = 1..=6` and weights of both signs, which is fine
+/// for error norms and load vectors but not for lumped mass matrices.
 ///
 /// # Panics
 ///
@@ -99,16 +109,53 @@ impl<const N: usize> Rule<N> {
 /// convergence orders this module exists to measure.
 pub fn tetrahedron(degree: usize) -> TetRule {
     check_degree(degree);
-    if degree == 2 {
-        let a = (5.0 + 3.0 * 5f64.sqrt()) / 20.0;
-        let b = (5.0 - 5f64.sqrt()) / 20.0;
-        Rule {
-            points: vec![[a, b, b, b], [b, a, b, b], [b, b, a, b], [b, b, b, a]],
-            weights: vec![0.25; 4],
-            degree: 2,
+    match degree {
+        2 => {
+            let a = (5.0 + 3.0 * 5f64.sqrt()) / 20.0;
+            let b = (5.0 - 5f64.sqrt()) / 20.0;
+            Rule {
+                points: vec![[a, b, b, b], [b, a, b, b], [b, b, a, b], [b, b, b, a]],
+                weights: vec![0.25; 4],
+                degree: 2,
+            }
         }
-    } else {
-        grundmann_moller(degree / 2)
+        4 | 5 => keast_15(),
+        _ => grundmann_moller(degree / 2),
+    }
+}
+
+/// Keast (1986) rule 6: 15 points, degree 5. Weights as printed (for the
+/// reference tetrahedron of volume 1/6), scaled to sum to 1.
+fn keast_15() -> TetRule {
+    let (c, f, v, e) = (
+        0.030283678097089182,
+        0.006026785714285717,
+        0.011645249086028967,
+        0.010949141561386449,
+    );
+    let (third, p, q) = (1.0 / 3.0, 8.0 / 11.0, 1.0 / 11.0);
+    let (a, b) = (0.0665501535736643, 0.4334498464263357);
+    let mut points = vec![[0.25; 4]];
+    let mut weights = vec![6.0 * c];
+    for k in 0..4 {
+        let mut face = [third; 4];
+        face[k] = 0.0;
+        let mut vertex = [q; 4];
+        vertex[k] = p;
+        points.extend([face, vertex]);
+        weights.extend([6.0 * f, 6.0 * v]);
+    }
+    for (i, j) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
+        let mut edge = [b; 4];
+        edge[i] = a;
+        edge[j] = a;
+        points.push(edge);
+        weights.push(6.0 * e);
+    }
+    Rule {
+        points,
+        weights,
+        degree: 5,
     }
 }
 
@@ -117,26 +164,50 @@ pub fn tetrahedron(degree: usize) -> TetRule {
 ///
 /// Degree 0 and 1: the centroid (1 point). Degree 2: the positive 3-point
 /// interior rule of Strang & Fix (1973) / Dunavant (1985), points the
-/// permutations of `(2/3, 1/6, 1/6)`, weights 1/3. Degree 3 ..= 13: the
-/// Grundmann–Möller (1978) rule of index `s = ⌊degree/2⌋`, exact to degree
-/// `2s + 1` (4, 10, 20, 35, 56, 84 points for `s = 1..=6`), weights of both
-/// signs.
+/// permutations of `(2/3, 1/6, 1/6)`, weights 1/3. Degree 4 and 5: Radon's
+/// (1948) 7-point rule, the centroid (weight 9/40) and the permutations of
+/// `(1 − 2a, a, a)`, `a = (6 ∓ √15)/21`, weights `(155 ∓ √15)/1200`.
+/// Degree 3 and 6 ..= 13: the Grundmann–Möller (1978) rule of index
+/// `s = ⌊degree/2⌋`, exact to degree `2s + 1` (4, 10, 20, 35, 56, 84 points
+/// for `s = 1..=6`), weights of both signs.
 ///
 /// # Panics
 ///
 /// If `degree > MAX_DEGREE`, for the reason given at [`tetrahedron`].
 pub fn triangle(degree: usize) -> TriRule {
     check_degree(degree);
-    if degree == 2 {
-        let a = 2.0 / 3.0;
-        let b = 1.0 / 6.0;
-        Rule {
-            points: vec![[a, b, b], [b, a, b], [b, b, a]],
-            weights: vec![1.0 / 3.0; 3],
-            degree: 2,
+    match degree {
+        2 => {
+            let a = 2.0 / 3.0;
+            let b = 1.0 / 6.0;
+            Rule {
+                points: vec![[a, b, b], [b, a, b], [b, b, a]],
+                weights: vec![1.0 / 3.0; 3],
+                degree: 2,
+            }
         }
-    } else {
-        grundmann_moller(degree / 2)
+        4 | 5 => {
+            let root = 15f64.sqrt();
+            let mut points = vec![[1.0 / 3.0; 3]];
+            let mut weights = vec![9.0 / 40.0];
+            for (a, w) in [
+                ((6.0 - root) / 21.0, (155.0 - root) / 1200.0),
+                ((6.0 + root) / 21.0, (155.0 + root) / 1200.0),
+            ] {
+                for k in 0..3 {
+                    let mut point = [a; 3];
+                    point[k] = 1.0 - 2.0 * a;
+                    points.push(point);
+                    weights.push(w);
+                }
+            }
+            Rule {
+                points,
+                weights,
+                degree: 5,
+            }
+        }
+        _ => grundmann_moller(degree / 2),
     }
 }
 
@@ -344,7 +415,12 @@ mod tests {
             let sum: f64 = rule.weights.iter().sum();
             assert!((sum - 1.0).abs() < 1e-13, "{label}: weights sum to {sum}");
             for point in &rule.points {
-                assert!(point.iter().all(|&l| l > 0.0), "{label}: {point:?} outside");
+                // Keast's rule 6 has an orbit on the faces (λ = 0); every
+                // other point lies strictly inside.
+                assert!(
+                    point.iter().all(|&l| l >= 0.0),
+                    "{label}: {point:?} outside"
+                );
                 let total: f64 = point.iter().sum();
                 assert!(
                     (total - 1.0).abs() < 1e-15,
@@ -360,7 +436,10 @@ mod tests {
 
     #[test]
     fn low_degree_rules_have_positive_weights_and_few_points() {
-        for degree in 0..=2 {
+        for degree in 0..=5 {
+            if degree == 3 {
+                continue; // Grundmann–Möller, a negative centroid weight
+            }
             let tet = tetrahedron(degree);
             let tri = triangle(degree);
             assert!(tet.weights.iter().all(|&w| w > 0.0));
@@ -370,6 +449,8 @@ mod tests {
         assert_eq!(tetrahedron(2).points.len(), 4);
         assert_eq!(triangle(1).points.len(), 1);
         assert_eq!(triangle(2).points.len(), 3);
+        assert_eq!(tetrahedron(5).points.len(), 15);
+        assert_eq!(triangle(5).points.len(), 7);
         // Grundmann–Möller point counts, Σ_{i=0}^{s} C(s−i+n, n).
         assert_eq!(tetrahedron(8).points.len(), 70);
         assert_eq!(triangle(8).points.len(), 35);
