@@ -159,10 +159,20 @@ fn scatter(
     for (lc, &col_dof) in global.iter().enumerate() {
         match free[lc] {
             Some(j) => {
-                for (lr, row) in free.iter().enumerate() {
-                    if let Some(i) = *row {
-                        let p = matrix.position(i, j);
-                        matrix.values[p] += k[(lr, lc)];
+                // A node's free rows are consecutive in every column of the
+                // pattern (`pattern` lists them component by component), so
+                // one search per node finds all three.
+                for a in 0..4 {
+                    let rows = &free[3 * a..3 * a + 3];
+                    let Some(first) = rows.iter().flatten().next() else {
+                        continue;
+                    };
+                    let mut p = matrix.position(*first, j);
+                    for (c, row) in rows.iter().enumerate() {
+                        if row.is_some() {
+                            matrix.values[p] += k[(3 * a + c, lc)];
+                            p += 1;
+                        }
                     }
                 }
             }
@@ -232,6 +242,36 @@ mod tests {
                 .map(|c| -k_full.get(d, c).unwrap_or(0.0) * u0[c])
                 .sum();
             assert_relative_eq!(lifting[i], expect, epsilon = 1e-14);
+        }
+    }
+
+    /// With single components prescribed (symmetry planes, u_z = 0 on an
+    /// end), the assembled matrix is the unconstrained one with those rows
+    /// and columns removed, entry for entry: the scatter finds a node's
+    /// remaining free rows however many of its components are fixed.
+    #[test]
+    fn partially_prescribed_nodes_keep_every_free_entry() {
+        let mesh = unit_box(3);
+        let material = LinearElastic::from_young_poisson(2.0, 0.3).unwrap();
+        let element = |e| material.element_stiffness(&P1Tet::new(mesh.tet_vertices(e)).unwrap());
+        let graph = node_graph(mesh.n_nodes(), &mesh.tets);
+        let full = DofMap::new(mesh.n_nodes());
+        let (k_full, _) = assemble(&mesh.tets, &graph, &full, element);
+        let mut dofs = DofMap::new(mesh.n_nodes());
+        // None, one, two or three components fixed (n mod 4 of them),
+        // which ones rotating with the node.
+        dofs.prescribe_all(
+            (0..mesh.n_nodes()).flat_map(|n| (0..n % 4).map(move |k| (n, (k + n) % 3, 0.0))),
+        );
+        assert!(dofs.n_prescribed() > 0 && dofs.n_free() > 0);
+        let (k, _) = assemble(&mesh.tets, &graph, &dofs, element);
+        let n = 3 * mesh.n_nodes();
+        for a in 0..n {
+            for b in 0..n {
+                if let (Some(i), Some(j)) = (dofs.free_index(a), dofs.free_index(b)) {
+                    assert_eq!(k.get(i, j), k_full.get(a, b), "entry ({a}, {b})");
+                }
+            }
         }
     }
 }
