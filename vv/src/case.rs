@@ -332,6 +332,20 @@ pub struct BoundarySpec {
     pub components: Option<Vec<Component>>,
 }
 
+impl BoundarySpec {
+    /// The prescribed components as indices 0–2 (all three by default).
+    pub fn component_indices(&self) -> Vec<usize> {
+        match &self.components {
+            Some(list) => list.iter().map(|c| *c as usize).collect(),
+            None => vec![
+                Component::X as usize,
+                Component::Y as usize,
+                Component::Z as usize,
+            ],
+        }
+    }
+}
+
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum LinearSolverSpec {

@@ -8,7 +8,7 @@
 //! levels with their mesh files and sizes. The FEniCSx scripts in
 //! `reference/fenicsx/` read nothing else.
 
-use crate::case::{Case, CaseKind, Component, Condition, TagSpec};
+use crate::case::{Case, CaseKind, Condition, TagSpec};
 use crate::report::file_safe;
 use crate::verification::elastic_study::build_mesh;
 use serde_json::{Value, json};
@@ -87,14 +87,7 @@ pub fn export(case: &Case, out: &Path) -> Result<(), String> {
                                 TagSpec::Name(s) => json!(s),
                             })
                             .collect();
-                        let components: Vec<usize> = match &b.components {
-                            Some(c) => c.iter().map(|c| *c as usize).collect(),
-                            None => vec![
-                                Component::X as usize,
-                                Component::Y as usize,
-                                Component::Z as usize,
-                            ],
-                        };
+                        let components = b.component_indices();
                         json!({
                             "tags": tags,
                             "condition": match b.condition {

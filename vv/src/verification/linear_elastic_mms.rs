@@ -16,7 +16,7 @@
 
 use super::elastic_study::{self, Exact, ExactElasticity, Loads};
 use super::mms::ManufacturedElasticity;
-use crate::case::{Case, CaseError, Component, Condition};
+use crate::case::{Case, CaseError, Condition};
 use crate::expr::parse_with;
 use crate::run::Outcome;
 use nalgebra::{Matrix3, Point3, Vector3};
@@ -104,14 +104,7 @@ impl ExactElasticity for Manufactured {
                 })?;
                 match boundary.condition {
                     Condition::Dirichlet => {
-                        let components: Vec<usize> = match &boundary.components {
-                            Some(list) => list.iter().map(|c| *c as usize).collect(),
-                            None => vec![
-                                Component::X as usize,
-                                Component::Y as usize,
-                                Component::Z as usize,
-                            ],
-                        };
+                        let components = boundary.component_indices();
                         prescribe_nodes(
                             &mut dofs,
                             mesh,
