@@ -30,6 +30,7 @@ use tavi_solver::fem::linear_solver::LinearSolver;
 use tavi_solver::fem::linear_static::{
     LinearStaticProblem, Traction, element_stresses, solve_linear_static,
 };
+use tavi_solver::fem::load::BodyForce;
 use tavi_solver::fem::norms::error_norms;
 use tavi_solver::mesh::TetMesh;
 use tavi_solver::mesh::vtu::{VtuField, write_vtu};
@@ -58,7 +59,7 @@ pub trait ExactElasticity: Sync {
     /// ∇u(x), ∂u_i/∂x_j in row i, column j.
     fn gradient(&self, x: &Point3<f64>) -> Matrix3<f64>;
     /// Body force b(x) [N/m³], or `None` where the problem has none.
-    fn body_force(&self, x: &Point3<f64>) -> Option<Vector3<f64>>;
+    fn body_force(&self) -> Option<Box<BodyForce<'_>>>;
     /// Traction on the faces [`Loads::traction_faces`] names [Pa].
     fn traction(&self, x: &Point3<f64>, n: &Vector3<f64>) -> Vector3<f64>;
     /// Which dofs are prescribed on `mesh`, and which faces are loaded.
@@ -417,16 +418,12 @@ pub fn solve_level(
     traction_faces.dedup();
     let materials = vec![material; mesh.n_tets()];
     let traction = |x: &Point3<f64>, n: &Vector3<f64>| problem.traction(x, n);
-    let body = |x: &Point3<f64>| problem.body_force(x).unwrap_or_else(Vector3::zeros);
-    let has_body = mesh
-        .nodes
-        .first()
-        .is_some_and(|x| problem.body_force(x).is_some());
+    let body = problem.body_force();
     let linear = LinearStaticProblem {
         mesh,
         materials: &materials,
         dofs,
-        body_force: has_body.then_some(&body as _),
+        body_force: body.as_deref(),
         tractions: vec![Traction {
             faces: traction_faces,
             load: &traction,

@@ -27,6 +27,7 @@ use std::path::Path;
 use tavi_solver::fem::dofs::DofMap;
 use tavi_solver::fem::linear_elastic::LinearElastic;
 use tavi_solver::fem::linear_static::{element_stresses, prescribe_nodes};
+use tavi_solver::fem::load::BodyForce;
 use tavi_solver::mesh::{TagRef, TetMesh};
 
 /// Lamé's plane-strain solution for one tube, pressure and material.
@@ -132,7 +133,7 @@ impl ExactElasticity for LameCylinder {
             + e_t * e_t.transpose() * (self.radial_displacement(r) / r)
     }
 
-    fn body_force(&self, _x: &Point3<f64>) -> Option<Vector3<f64>> {
+    fn body_force(&self) -> Option<Box<BodyForce<'_>>> {
         None
     }
 

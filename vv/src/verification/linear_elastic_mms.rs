@@ -25,6 +25,7 @@ use std::path::Path;
 use tavi_solver::fem::dofs::DofMap;
 use tavi_solver::fem::linear_elastic::LinearElastic;
 use tavi_solver::fem::linear_static::{prescribe_nodes, strain_energy};
+use tavi_solver::fem::load::BodyForce;
 use tavi_solver::fem::norms::exact_strain_energy;
 use tavi_solver::mesh::{TagRef, TetMesh};
 
@@ -86,8 +87,8 @@ impl ExactElasticity for Manufactured {
         self.field.gradient_at(x)
     }
 
-    fn body_force(&self, x: &Point3<f64>) -> Option<Vector3<f64>> {
-        Some(self.field.body_force_at(x))
+    fn body_force(&self) -> Option<Box<BodyForce<'_>>> {
+        Some(Box::new(|x| self.field.body_force_at(x)))
     }
 
     fn traction(&self, x: &Point3<f64>, n: &Vector3<f64>) -> Vector3<f64> {
