@@ -256,18 +256,18 @@ def main(description, solve_level):
     for level in levels:
         path = os.path.join(folder, level["mesh"])
         uh, scalars, units, timer = solve_level(problem, level, path)
-        dofs = uh.function_space.dofmap.index_map.size_local * 3
+        nodes = uh.function_space.dofmap.index_map.size_local
+        dofs = 3 * nodes
         if args.bench:
             print(json.dumps({"label": level["label"], "dofs": dofs,
                               "peak_rss_mib": peak_rss_mib(), **timer}))
             continue
-        x, _ = nodal_table(uh)
         name = "displacement-" + os.path.basename(level["mesh"])[:-len(".msh")] + ".csv.gz"
         write_displacement(os.path.join(folder, name), uh)
         out.append({
             "label": level["label"],
             "mesh": level["mesh"],
-            "nodes": len(x),
+            "nodes": nodes,
             "cells": uh.function_space.mesh.topology.index_map(3).size_local,
             "dofs": dofs,
             "displacement": name,

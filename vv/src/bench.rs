@@ -66,20 +66,6 @@ pub struct Timing {
     pub peak_rss_mib: f64,
 }
 
-impl BenchLevel {
-    /// theirs / ours for each phase: above 1 we are faster.
-    pub fn ratios(&self) -> [(&'static str, f64); 5] {
-        let (a, b) = (&self.theirs, &self.ours);
-        [
-            ("setup", a.setup_s / b.setup_s),
-            ("assembly", a.assembly_s / b.assembly_s),
-            ("solve", a.solve_s / b.solve_s),
-            ("total", a.total_s / b.total_s),
-            ("wall", a.wall_s / b.wall_s),
-        ]
-    }
-}
-
 /// What a worker prints: one JSON line of its own timer readings and
 /// peak memory.
 #[derive(Debug, Deserialize, Serialize)]
@@ -173,6 +159,13 @@ fn measure(
             ));
             for (side, command) in [ours(), theirs()].into_iter().enumerate() {
                 let run = run_worker(command)?;
+                // A worker that solved another level would time the wrong thing.
+                if run.0.label != label {
+                    return Err(format!(
+                        "a worker asked for level {label:?} reported level {:?}",
+                        run.0.label
+                    ));
+                }
                 if rep > 0 {
                     runs[side].push(run);
                 }

@@ -38,10 +38,11 @@ pub struct ExternalOutputs {
     pub provenance: Provenance,
 }
 
-/// `results.json` of an outputs folder.
+/// What `vv` reads of an outputs folder's `results.json` (the file also
+/// names its case and holds the script's timings and residuals, for
+/// readers; a variant of a case may share its outputs, level by level).
 #[derive(Debug, Deserialize)]
 pub struct ExternalResults {
-    pub case: String,
     pub levels: Vec<ExternalLevel>,
 }
 
@@ -50,29 +51,15 @@ pub struct ExternalLevel {
     pub label: String,
     pub nodes: usize,
     pub cells: usize,
-    pub dofs: usize,
     /// File of nodal displacements, relative to the folder.
     pub displacement: String,
     pub scalars: BTreeMap<String, f64>,
     pub units: BTreeMap<String, String>,
-    pub timing: ExternalTiming,
 }
 
-/// The external code's own timer readings for one level [s].
-#[derive(Clone, Copy, Debug, Deserialize, serde::Serialize, PartialEq)]
-pub struct ExternalTiming {
-    /// Mesh read and function-space set-up.
-    pub setup_s: f64,
-    pub assembly_s: f64,
-    pub solve_s: f64,
-    /// From the mesh file to the displacement in memory.
-    pub total_s: f64,
-}
-
-/// `PROVENANCE.toml` of an outputs folder.
+/// What `vv` reads of an outputs folder's `PROVENANCE.toml`.
 #[derive(Debug, Deserialize)]
 pub struct Provenance {
-    pub code: String,
     pub versions: BTreeMap<String, String>,
     pub command: String,
     pub date: String,
@@ -145,23 +132,19 @@ impl ExternalOutputs {
     }
 
     /// Compares our solution `u` on `mesh` (level `ours`) with the external
-    /// level of the same label; `exact_nodal` is the exact field at our
-    /// nodes, for the discretisation error beside the difference.
+    /// level `theirs` (one of [`Self::level`]); `exact_nodal` is the exact
+    /// field at our nodes, for the discretisation error beside the
+    /// difference.
     pub fn compare_level(
         &self,
-        label: &str,
+        theirs: &ExternalLevel,
         mesh: &TetMesh,
         u: &[f64],
         exact_nodal: &[f64],
         ours: &Level,
     ) -> Result<LevelAgreement, ExternalError> {
         let results_path = self.dir.join("results.json");
-        let theirs = self.level(label).ok_or_else(|| {
-            file_error(
-                &results_path,
-                format!("no level {label:?} (it has {})", self.labels().join(", ")),
-            )
-        })?;
+        let label = &ours.label;
         if theirs.nodes != mesh.n_nodes() || theirs.cells != mesh.n_tets() {
             return Err(file_error(
                 &results_path,
@@ -216,7 +199,7 @@ impl ExternalOutputs {
             });
         }
         Ok(LevelAgreement {
-            label: label.to_string(),
+            label: label.clone(),
             nodes: mesh.n_nodes(),
             max_abs,
             rel_max: max_abs / max_ours,

@@ -133,20 +133,19 @@ pub fn run(
         let mesh = build_mesh(case, index)?;
         let (level, displacement) = solve_level(case, problem, &mesh, &label, material)?;
         if let Some(reference) = &reference {
-            if reference.level(&label).is_none() {
-                not_in_outputs.push(label.clone());
-                levels.push(level);
-                finest = Some((mesh, displacement));
-                continue;
+            match reference.level(&label) {
+                None => not_in_outputs.push(label),
+                Some(theirs) => {
+                    let exact = nodal_exact(problem, &mesh);
+                    let compared = reference
+                        .compare_level(theirs, &mesh, &displacement, &exact, &level)
+                        .map_err(|e| {
+                            CaseError::new(&case.path, "", None, format!("external.outputs: {e}"))
+                        })?;
+                    agreement.push(compared);
+                    compared_h.push(level.h);
+                }
             }
-            let exact = nodal_exact(problem, &mesh);
-            let compared = reference
-                .compare_level(&label, &mesh, &displacement, &exact, &level)
-                .map_err(|e| {
-                    CaseError::new(&case.path, "", None, format!("external.outputs: {e}"))
-                })?;
-            agreement.push(compared);
-            compared_h.push(level.h);
         }
         levels.push(level);
         finest = Some((mesh, displacement));
@@ -244,6 +243,15 @@ pub fn run(
             reference_kind: "analytic",
         },
     );
+    // The levels mesh one domain (a box, not the successive polygonal
+    // approximations of a curved one) when their volumes h³·N agree.
+    let volumes: Vec<f64> = levels
+        .iter()
+        .map(|l| l.h.powi(3) * l.elements as f64)
+        .collect();
+    let same_domain = volumes
+        .iter()
+        .all(|v| (v - volumes[0]).abs() <= 1e-10 * volumes[0]);
     let mut gci = Vec::new();
     for (name, unit) in scalar_names {
         let phi: Vec<f64> = levels.iter().map(|l| l.scalars[*name]).collect();
@@ -261,16 +269,8 @@ pub fn run(
             continue;
         }
         // Richardson's limit tends to the exact value of one domain only
-        // when every level meshes that same domain (a box, not the successive
-        // polygonal approximations of a curved one), or when the exact value
+        // when every level meshes that same domain, or when the exact value
         // is a property of the continuum.
-        let volumes: Vec<f64> = levels
-            .iter()
-            .map(|l| l.h.powi(3) * l.elements as f64)
-            .collect();
-        let same_domain = volumes
-            .iter()
-            .all(|v| (v - volumes[0]).abs() <= 1e-10 * volumes[0]);
         let limit = exact.filter(|_| same_domain || problem.exact_is_level_independent(name));
         gci.push(three_grid_gci(
             case,

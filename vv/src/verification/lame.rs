@@ -197,22 +197,27 @@ impl ExactElasticity for LameCylinder {
             })
             .sum::<f64>()
             / inner.len() as f64;
-        // Volume-weighted nodal average of the element stresses.
+        // Volume-weighted average of the element stresses at each inner node.
         let stresses = element_stresses(mesh, materials, u);
-        let mut sum = vec![Matrix3::zeros(); mesh.n_nodes()];
-        let mut weight = vec![0.0; mesh.n_nodes()];
+        let mut slot = vec![usize::MAX; mesh.n_nodes()];
+        for (k, &n) in inner.iter().enumerate() {
+            slot[n] = k;
+        }
+        let mut sum = vec![Matrix3::zeros(); inner.len()];
+        let mut weight = vec![0.0; inner.len()];
         for (e, tet) in mesh.tets.iter().enumerate() {
-            let v = mesh.tet_volume(e);
-            for &n in tet {
-                sum[n] += stresses[e] * v;
-                weight[n] += v;
+            for &n in tet.iter().filter(|&&n| slot[n] != usize::MAX) {
+                let v = mesh.tet_volume(e);
+                sum[slot[n]] += stresses[e] * v;
+                weight[slot[n]] += v;
             }
         }
         let hoop = inner
             .iter()
-            .map(|&n| {
+            .enumerate()
+            .map(|(k, &n)| {
                 let (_, _, e_t) = polar_frame(&mesh.nodes[n]);
-                e_t.dot(&(sum[n] * e_t)) / weight[n]
+                e_t.dot(&(sum[k] * e_t)) / weight[k]
             })
             .sum::<f64>()
             / inner.len() as f64;
