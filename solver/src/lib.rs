@@ -7,5 +7,6 @@
 //!
 //! Units are SI throughout (m, kg, s, Pa).
 
+pub mod contact;
 pub mod fem;
 pub mod mesh;

@@ -97,6 +97,11 @@ pub enum CaseKind {
     /// A stretched bar rotated rigidly through large angles: the
     /// co-rotational law keeps its stresses, the small-strain law does not.
     RigidRotation,
+    /// A paraboloidal tip pressed on a rigid flat by penalty contact,
+    /// against Hertz's theory, over a refinement and a penalty study.
+    HertzContact,
+    /// A rigid cylinder expanding an elastic tube through frictionless penalty contact, against Lamé.
+    CylinderExpansion,
 }
 
 impl CaseKind {
@@ -110,6 +115,8 @@ impl CaseKind {
             CaseKind::VibratingBar => "vibrating-bar",
             CaseKind::UniaxialStretch => "uniaxial-stretch",
             CaseKind::RigidRotation => "rigid-rotation",
+            CaseKind::HertzContact => "hertz-contact",
+            CaseKind::CylinderExpansion => "cylinder-expansion",
         }
     }
 }
@@ -177,6 +184,11 @@ pub struct CaseFile {
     pub uniaxial: Option<crate::verification::uniaxial::UniaxialSpec>,
     /// For `rigid-rotation` cases: the bar, its stretch and the rotation.
     pub rotation: Option<crate::verification::rigid_rotation::RotationSpec>,
+    /// For `hertz-contact` cases: the tip, the block, the indentation and
+    /// the studies.
+    pub hertz: Option<crate::verification::contact::hertz::HertzSpec>,
+    /// For `cylinder-expansion` cases.
+    pub expansion: Option<crate::verification::contact::expansion::ExpansionSpec>,
     /// Outputs of an external code that solved the same problem on the
     /// same meshes, to compare with level by level.
     pub external: Option<ExternalSpec>,
@@ -799,6 +811,14 @@ pub fn parse(path: &Path, source: String, tier: Tier) -> Result<Case, CaseError>
         }
         CaseKind::RigidRotation => {
             crate::verification::rigid_rotation::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::HertzContact => {
+            crate::verification::contact::hertz::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::CylinderExpansion => {
+            crate::verification::contact::expansion::setup(path, &source, &file)?;
             (Vec::new(), None)
         }
         CaseKind::ClinicalComparison => {

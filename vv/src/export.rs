@@ -130,7 +130,11 @@ pub fn export(case: &Case, out: &Path) -> Result<(), String> {
                 case.path.display()
             ));
         }
-        CaseKind::ClinicalComparison | CaseKind::UniaxialStretch | CaseKind::RigidRotation => {
+        CaseKind::ClinicalComparison
+        | CaseKind::UniaxialStretch
+        | CaseKind::RigidRotation
+        | CaseKind::HertzContact
+        | CaseKind::CylinderExpansion => {
             unreachable!("has no (E, ν) material: rejected above")
         }
     }

@@ -228,6 +228,10 @@ fn run_case(c: &case::Case, out: &Path, progress: &dyn Fn(&str)) -> Result<CaseR
         CaseKind::VibratingBar => crate::verification::vibrating_bar::run(c, progress)?,
         CaseKind::UniaxialStretch => crate::verification::uniaxial::run(c, progress)?,
         CaseKind::RigidRotation => crate::verification::rigid_rotation::run(c, progress)?,
+        CaseKind::HertzContact => crate::verification::contact::hertz::run(c, out, progress)?,
+        CaseKind::CylinderExpansion => {
+            crate::verification::contact::expansion::run(c, out, progress)?
+        }
     };
     Ok(CaseResult {
         name: c.file.name.clone(),

@@ -308,6 +308,12 @@ impl<'s, 'a> Dynamics<'s, 'a> {
         )?;
         motion.velocity = inertia.velocity(&u);
         motion.acceleration = inertia.acceleration(&u);
+        if let (Some(contact), Some(evaluation)) = (
+            self.equilibrium.solid.contact,
+            &converged.evaluation.contact,
+        ) {
+            contact.commit(evaluation, &u);
+        }
         motion.displacement = u;
         motion.states = converged.evaluation.states;
         motion.time += dt;

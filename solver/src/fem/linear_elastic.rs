@@ -36,6 +36,16 @@ impl LinearElastic {
         })
     }
 
+    /// E = μ (3λ + 2μ)/(λ + μ).
+    pub fn youngs_modulus(&self) -> f64 {
+        self.mu * (3.0 * self.lambda + 2.0 * self.mu) / (self.lambda + self.mu)
+    }
+
+    /// ν = λ / (2 (λ + μ)).
+    pub fn poissons_ratio(&self) -> f64 {
+        self.lambda / (2.0 * (self.lambda + self.mu))
+    }
+
     /// Cauchy stress for displacement gradient `grad_u` (∂u_i/∂x_j).
     pub fn stress(&self, grad_u: &Matrix3<f64>) -> Matrix3<f64> {
         let strain = strain(grad_u);
@@ -86,6 +96,16 @@ mod tests {
     use approx::assert_relative_eq;
     use nalgebra::{Point3, Rotation3, SVector, Vector3};
     use proptest::prelude::*;
+
+    /// E and ν come back from the Lamé constants they made (rounding only).
+    #[test]
+    fn youngs_modulus_and_poissons_ratio_round_trip() {
+        for (e, nu) in [(2e6, 0.48), (60e9, 0.3), (1.0, -0.2)] {
+            let law = LinearElastic::from_young_poisson(e, nu).unwrap();
+            assert_relative_eq!(law.youngs_modulus(), e, max_relative = 1e-14);
+            assert_relative_eq!(law.poissons_ratio(), nu, max_relative = 1e-14);
+        }
+    }
 
     fn random_tet() -> impl Strategy<Value = P1Tet> {
         prop::array::uniform4(prop::array::uniform3(-1.0..1.0f64)).prop_filter_map(

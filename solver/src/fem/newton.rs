@@ -22,8 +22,9 @@
 //! The tangent is symmetric; it is factorised by Cholesky and, where that
 //! meets a non-positive pivot (an unstable iterate: the first of a large
 //! step of a nearly incompressible solid, a buckling structure), by LU, the
-//! line search then keeping the iteration on course. The step records how
-//! often that happened.
+//! line search then keeping the iteration on course. Slipping friction
+//! makes it unsymmetric, and LU then solves it from the start. The step
+//! records how often either happened.
 
 use super::assembly::CscMatrix;
 use super::dofs::DofMap;
@@ -120,6 +121,9 @@ pub struct StepRecord {
     pub bisections: usize,
     /// Iterations whose tangent was indefinite (solved by LU).
     pub indefinite_tangents: usize,
+    /// Iterations whose tangent was unsymmetric, from slipping friction
+    /// (solved by LU).
+    pub unsymmetric_tangents: usize,
 }
 
 /// Inertia and damping of a time step, as extra residual and tangent
@@ -251,7 +255,13 @@ impl<'s, 'a> Equilibrium<'s, 'a> {
                 iteration,
                 message: e.to_string(),
             };
-            let du_free = match solve_ordered(&k, &rhs, self.solver, self.order.as_deref()) {
+            let solution = if evaluation.symmetric {
+                solve_ordered(&k, &rhs, self.solver, self.order.as_deref())
+            } else {
+                record.unsymmetric_tangents += 1;
+                solve_indefinite(&k, &rhs)
+            };
+            let du_free = match solution {
                 Ok((du, _)) => du,
                 Err(SolveError::NotPositiveDefinite { .. }) => {
                     record.indefinite_tangents += 1;

@@ -21,6 +21,7 @@ use super::material::{Material, PointState, Response};
 use super::nodal_volume::{NodalVolumes, measure_of, rank_one_block};
 use super::p1::P1Tet;
 use super::spring::{Spring, SpringEnd};
+use crate::contact::{Contact, ContactEvaluation};
 use crate::mesh::TetMesh;
 use crate::mesh::quality::{self, MeshError};
 use nalgebra::{DMatrix, Matrix3, Point3, Vector3};
@@ -94,6 +95,8 @@ pub struct Solid<'a> {
     pub element_material: Cow<'a, [usize]>,
     pub springs: &'a [Spring],
     pub formulation: Formulation,
+    /// Contact with other bodies, tools or itself, if any.
+    pub contact: Option<&'a Contact>,
     reference: Vec<P1Tet>,
     graph: Vec<Vec<usize>>,
     nodal: Option<NodalVolumes>,
@@ -110,6 +113,10 @@ pub struct Evaluation {
     pub states: Vec<PointState>,
     /// K_ff and the lifting −K_fp Δu_p, when asked for.
     pub stiffness: Option<(CscMatrix, Vec<f64>)>,
+    /// False when slipping friction makes the tangent unsymmetric.
+    pub symmetric: bool,
+    /// The contact forces and active contacts, when the solid has contact.
+    pub contact: Option<ContactEvaluation>,
 }
 
 /// One element's contribution.
@@ -215,10 +222,19 @@ impl<'a> Solid<'a> {
             element_material,
             springs,
             formulation,
+            contact: None,
             reference,
             graph,
             nodal,
         })
+    }
+
+    /// The solid with `contact` added to its forces and tangent.
+    pub fn with_contact(self, contact: &'a Contact) -> Self {
+        Self {
+            contact: Some(contact),
+            ..self
+        }
     }
 
     pub fn n_dofs(&self) -> usize {
@@ -262,6 +278,18 @@ impl<'a> Solid<'a> {
         tangent: Option<&DofMap>,
     ) -> Result<Evaluation, SolidError> {
         let pressures = self.element_pressures(u)?;
+        let contact = self
+            .contact
+            .map(|c| c.evaluate(self.mesh, u, tangent.is_some()));
+        // Contacts between nodes couple them in the tangent: the pattern
+        // follows the active set of this evaluation.
+        let contact_graph = contact.as_ref().and_then(|c| {
+            let mut groups = Contact::couplings(c).peekable();
+            groups.peek()?;
+            let mut graph = self.graph.clone();
+            extend_graph(&mut graph, groups);
+            Some(graph)
+        });
         let element = |e: usize| -> (ElementMatrix, ElementPart) {
             match self.element(e, u, &states[e], pressures.as_ref()) {
                 Ok((response, energy)) => {
@@ -309,7 +337,7 @@ impl<'a> Solid<'a> {
         let mut stiffness = match tangent {
             Some(dofs) => Some(assemble_with(
                 &self.mesh.tets,
-                &self.graph,
+                contact_graph.as_ref().unwrap_or(&self.graph),
                 dofs,
                 element,
                 &mut sink,
@@ -357,11 +385,25 @@ impl<'a> Solid<'a> {
                 );
             }
         }
+        if let Some(contact) = &contact {
+            force
+                .iter_mut()
+                .zip(&contact.force)
+                .for_each(|(f, c)| *f += c);
+            energy = energy.zip(contact.energy).map(|(a, b)| a + b);
+            if let (Some((matrix, lifting)), Some(dofs)) = (&mut stiffness, tangent) {
+                for (nodes, block) in &contact.blocks {
+                    add_block(matrix, lifting, dofs, nodes, block);
+                }
+            }
+        }
         Ok(Evaluation {
             force,
             energy,
             states: new_states,
             stiffness,
+            symmetric: contact.as_ref().is_none_or(|c| c.symmetric),
+            contact,
         })
     }
 

@@ -4,13 +4,16 @@
 //!
 //! A path is a list of load factors t_k (proportional loading: prescribed
 //! displacements t ū and external forces t f; t may fall again, for
-//! unloading). `load_steps(n)` is the usual 1/n, 2/n, …, 1.
+//! unloading). `load_steps(n)` is the usual 1/n, 2/n, …, 1. Moving contact
+//! obstacles follow t too, and the contact's friction history is committed
+//! with the material's.
 
 use super::dofs::DofMap;
 use super::linear_solver::LinearSolver;
 use super::material::PointState;
 use super::newton::{Equilibrium, NewtonError, NewtonSettings, StepRecord};
 use super::solid::Solid;
+use crate::contact::ContactPoint;
 
 /// t_k = k/n, k = 1..n.
 pub fn load_steps(n: usize) -> Vec<f64> {
@@ -29,6 +32,8 @@ pub struct PathStep {
     /// Elements whose law reports failure (plastic strain beyond the
     /// failure strain), first reached at or before this step.
     pub failed_elements: Vec<usize>,
+    /// The active contacts at the converged state (empty without contact).
+    pub contact: Vec<ContactPoint>,
 }
 
 pub struct StaticSolution {
@@ -65,7 +70,17 @@ pub fn solve_path(
     for (k, &t) in path.iter().enumerate() {
         let target: Vec<f64> = full.iter().map(|v| t * v).collect();
         let load: Vec<f64> = external.iter().map(|f| t * f).collect();
+        if let Some(contact) = solid.contact {
+            contact.set_load_factor(t);
+        }
         let converged = equilibrium.solve(k + 1, &mut u, &target, &load, &states, None)?;
+        let contact = match (solid.contact, &converged.evaluation.contact) {
+            (Some(model), Some(evaluation)) => {
+                model.commit(evaluation, &u);
+                evaluation.points.clone()
+            }
+            _ => Vec::new(),
+        };
         states = converged.evaluation.states;
         let reaction = converged
             .evaluation
@@ -83,6 +98,7 @@ pub fn solve_path(
             reaction,
             energy: converged.evaluation.energy,
             failed_elements,
+            contact,
         };
         observe(&step, &u);
         steps.push(step);

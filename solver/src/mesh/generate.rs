@@ -195,6 +195,34 @@ pub(crate) fn orient_positive(mesh: &mut TetMesh) {
     }
 }
 
+/// Two bodies in one mesh (for contact between them): `b`'s nodes,
+/// tetrahedra, faces and points follow `a`'s, its tags are offset by
+/// `tag_offset` and its group names prefixed by `prefix` (`"upper."` makes
+/// `"z0"` `"upper.z0"`). The bodies share no node.
+pub fn union(a: &TetMesh, b: &TetMesh, tag_offset: i32, prefix: &str) -> TetMesh {
+    let offset = a.n_nodes();
+    let shift = |v: &[usize]| -> Vec<usize> { v.iter().map(|n| n + offset).collect() };
+    let mut mesh = a.clone();
+    mesh.nodes.extend_from_slice(&b.nodes);
+    mesh.tets
+        .extend(b.tets.iter().map(|t| t.map(|n| n + offset)));
+    mesh.tet_tags
+        .extend(b.tet_tags.iter().map(|t| t + tag_offset));
+    mesh.faces
+        .extend(b.faces.iter().map(|f| f.map(|n| n + offset)));
+    mesh.face_tags
+        .extend(b.face_tags.iter().map(|t| t + tag_offset));
+    mesh.points.extend(shift(&b.points));
+    mesh.point_tags
+        .extend(b.point_tags.iter().map(|t| t + tag_offset));
+    mesh.names.extend(b.names.iter().map(|n| PhysicalName {
+        dim: n.dim,
+        tag: n.tag + tag_offset,
+        name: format!("{prefix}{}", n.name),
+    }));
+    mesh
+}
+
 /// Faces that belong to exactly one tetrahedron, each with that
 /// tetrahedron's index, ordered so that the face normal (b − a) × (c − a)
 /// points out of the tetrahedron when the tetrahedron is positively
@@ -230,8 +258,28 @@ pub fn boundary_faces(tets: &[[usize; 4]]) -> Vec<([usize; 3], usize)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::TagRef;
     use crate::mesh::quality;
     use approx::assert_relative_eq;
+
+    /// The union keeps both bodies whole and names the second's groups.
+    #[test]
+    fn a_union_keeps_both_bodies_and_their_groups() {
+        let a = unit_box(2);
+        let b = cuboid([0.0, 0.0, 1.5], [1.0, 1.0, 0.5], [3, 3, 1]);
+        let m = union(&a, &b, 10, "upper.");
+        assert_eq!(m.n_nodes(), a.n_nodes() + b.n_nodes());
+        assert_relative_eq!(total_volume(&m), 1.5, epsilon = 1e-12);
+        quality::check(&m).unwrap();
+        let tag = m.resolve_tag(2, &TagRef::Name("upper.z0".into())).unwrap();
+        assert_eq!(tag, 15);
+        assert_relative_eq!(face_area(&m, tag), 1.0, epsilon = 1e-12);
+        assert!(
+            m.nodes_with_tag(2, tag)
+                .iter()
+                .all(|&n| n >= a.n_nodes() && m.nodes[n].z == 1.5)
+        );
+    }
 
     fn total_volume(m: &TetMesh) -> f64 {
         (0..m.n_tets()).map(|e| m.tet_volume(e)).sum()

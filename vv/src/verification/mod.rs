@@ -1,6 +1,7 @@
 //! Code verification: manufactured solutions, convergence orders, Richardson
 //! extrapolation and GCI, and the case kinds built on them.
 
+pub mod contact;
 pub mod convergence;
 pub mod elastic_study;
 pub mod gci;
@@ -43,11 +44,14 @@ pub fn solve_case_level(
             None,
             "a vibrating-bar case integrates in time; it has no static level to solve",
         )),
-        CaseKind::UniaxialStretch | CaseKind::RigidRotation => Err(CaseError::new(
+        CaseKind::UniaxialStretch
+        | CaseKind::RigidRotation
+        | CaseKind::HertzContact
+        | CaseKind::CylinderExpansion => Err(CaseError::new(
             &case.path,
             "",
             None,
-            "a uniaxial-stretch or rigid-rotation case meshes its own block; it has no refinement level to solve",
+            "a uniaxial-stretch, rigid-rotation or contact case meshes its own geometry; it has no refinement level to solve",
         )),
     }
 }

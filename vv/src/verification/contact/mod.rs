@@ -1,0 +1,237 @@
+//! Case kinds that verify contact (`tavi_solver::contact`) against closed
+//! forms: Hertz's sphere on a flat, the contact patch test, a rigid
+//! cylinder expanding a tube (Lamé), a block that sticks and then slides
+//! (Coulomb), and the deployment paper's sphere model on a stent-like
+//! ring. What they share: reading their tables, the Newton effort, and
+//! the contact fields they write for ParaView.
+
+pub mod expansion;
+pub mod hertz;
+
+use crate::case::{CaseError, CaseFile};
+use crate::compare::Measured;
+use crate::results::NewtonEffort;
+use crate::units::{Dimension, parse_quantity};
+use std::path::Path;
+use tavi_solver::contact::ContactPoint;
+use tavi_solver::fem::linear_elastic::LinearElastic;
+use tavi_solver::fem::material::Material;
+use tavi_solver::fem::statics::StaticSolution;
+use tavi_solver::mesh::TetMesh;
+use tavi_solver::mesh::vtu::{VtuField, write_vtu};
+use toml::Spanned;
+
+/// ε_N, ε_T [Pa/m].
+pub const PENALTY: Dimension = Dimension([1, -2, -2]);
+/// A spring's stiffness [N/m].
+pub const STIFFNESS: Dimension = Dimension([1, 0, -2]);
+
+pub(crate) fn measured(
+    value: f64,
+    unit: &str,
+    exact: Option<(f64, String)>,
+    reference_kind: &'static str,
+) -> Measured {
+    Measured {
+        value,
+        unit: unit.into(),
+        exact,
+        reference_kind,
+    }
+}
+
+/// Reads the fields of one table of a case file, naming the file, the
+/// field and its place in errors.
+pub(crate) struct Fields<'a> {
+    pub path: &'a Path,
+    pub source: &'a str,
+    pub table: &'static str,
+}
+
+impl Fields<'_> {
+    pub fn error<T>(
+        &self,
+        span: Option<std::ops::Range<usize>>,
+        field: &str,
+        message: String,
+    ) -> Result<T, CaseError> {
+        Err(CaseError::new(
+            self.path,
+            self.source,
+            span,
+            format!("{}.{field}: {message}", self.table),
+        ))
+    }
+
+    /// A positive, finite quantity of dimension `dimension`.
+    pub fn positive(
+        &self,
+        s: &Spanned<String>,
+        field: &str,
+        dimension: Dimension,
+    ) -> Result<f64, CaseError> {
+        let value = match parse_quantity(s.get_ref(), dimension) {
+            Ok(v) => v,
+            Err(e) => return self.error(Some(s.span()), field, e.to_string()),
+        };
+        if !(value > 0.0 && value.is_finite()) {
+            return self.error(
+                Some(s.span()),
+                field,
+                format!(
+                    "expected a positive {}, found {:?}",
+                    dimension.describe(),
+                    s.get_ref()
+                ),
+            );
+        }
+        Ok(value)
+    }
+
+    /// Each entry of a list of positive quantities.
+    pub fn positive_list(
+        &self,
+        s: &Spanned<Vec<String>>,
+        field: &str,
+        dimension: Dimension,
+    ) -> Result<Vec<f64>, CaseError> {
+        s.get_ref()
+            .iter()
+            .map(|text| {
+                let spanned = Spanned::new(s.span(), text.clone());
+                self.positive(&spanned, field, dimension)
+            })
+            .collect()
+    }
+
+    /// A number in `[low, high]`.
+    pub fn number_in(
+        &self,
+        s: &Spanned<f64>,
+        field: &str,
+        low: f64,
+        high: f64,
+    ) -> Result<f64, CaseError> {
+        let v = *s.get_ref();
+        if !(v.is_finite() && (low..=high).contains(&v)) {
+            return self.error(
+                Some(s.span()),
+                field,
+                format!("expected a number in [{low}, {high}], found {v}"),
+            );
+        }
+        Ok(v)
+    }
+
+    /// A count in `[low, high]`.
+    pub fn count_in(
+        &self,
+        s: &Spanned<usize>,
+        field: &str,
+        low: usize,
+        high: usize,
+    ) -> Result<usize, CaseError> {
+        let v = *s.get_ref();
+        if !(low..=high).contains(&v) {
+            return self.error(
+                Some(s.span()),
+                field,
+                format!("expected a whole number from {low} to {high}, found {v}"),
+            );
+        }
+        Ok(v)
+    }
+}
+
+/// The `[material]` of a contact case: linear elasticity, as the closed
+/// forms assume (small strain).
+pub(crate) fn elastic(
+    path: &Path,
+    source: &str,
+    file: &CaseFile,
+) -> Result<LinearElastic, CaseError> {
+    match crate::verification::uniaxial::material(path, source, file)? {
+        Material::LinearElastic(e) => Ok(e),
+        other => Err(CaseError::new(
+            path,
+            source,
+            None,
+            format!(
+                "material.model: a {} case compares with a closed form of linear elasticity; use model = \"linear-elastic\", not {}",
+                file.kind.as_str(),
+                other.describe()
+            ),
+        )),
+    }
+}
+
+/// Newton's effort over a path.
+pub(crate) fn newton_effort(solution: &StaticSolution) -> NewtonEffort {
+    NewtonEffort {
+        load_steps: solution.steps.len(),
+        iterations: solution.newton_iterations(),
+        max_step_iterations: solution
+            .steps
+            .iter()
+            .map(|s| s.record.iterations)
+            .max()
+            .unwrap_or(0),
+        first_step_residuals: solution
+            .steps
+            .first()
+            .map(|s| s.record.residuals.clone())
+            .unwrap_or_default(),
+    }
+}
+
+/// The displacement and the contact fields at the slave nodes: the force
+/// the contact exerts on each (normal plus tangential) [N], the pressure
+/// f_N / A [Pa] and the gap [m] (zero where no contact is active).
+pub(crate) fn write_contact_vtu(
+    path: &Path,
+    mesh: &TetMesh,
+    u: &[f64],
+    points: &[ContactPoint],
+) -> std::io::Result<()> {
+    let mut force = vec![0.0; 3 * mesh.n_nodes()];
+    let mut pressure = vec![0.0; mesh.n_nodes()];
+    let mut gap = vec![0.0; mesh.n_nodes()];
+    for p in points {
+        let f = p.normal * p.normal_force + p.tangential_force;
+        for c in 0..3 {
+            force[3 * p.node + c] += f[c];
+        }
+        pressure[p.node] += p.pressure().unwrap_or(0.0);
+        gap[p.node] = p.gap;
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    write_vtu(
+        path,
+        mesh,
+        &[
+            VtuField {
+                name: "displacement",
+                components: 3,
+                values: u,
+            },
+            VtuField {
+                name: "contact_force",
+                components: 3,
+                values: &force,
+            },
+            VtuField {
+                name: "contact_pressure",
+                components: 1,
+                values: &pressure,
+            },
+            VtuField {
+                name: "contact_gap",
+                components: 1,
+                values: &gap,
+            },
+        ],
+        &[],
+    )
+}
