@@ -8,6 +8,12 @@
 //! of a cell width into the wall (radially outward, as a penetrating slave
 //! node would be), searched within one cell width: the work of one contact
 //! evaluation when every slave node is near the master surface.
+//!
+//! A third group times whole contact evaluations (search, gaps, forces,
+//! friction and tangent blocks): two concentric tubes touching at r = 1,
+//! the inner one expanded into the outer one by a tenth of a cell, as
+//! node-to-surface contact with friction and as the sphere model, per
+//! slave node.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::{Point3, Vector3};
@@ -93,5 +99,63 @@ fn hierarchy(benchmark: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(contact, queries, hierarchy);
+fn evaluations(benchmark: &mut Criterion) {
+    use tavi_solver::contact::friction::Coulomb;
+    use tavi_solver::contact::sphere::SphereModel;
+    use tavi_solver::contact::{Contact, Interaction, Penalty};
+    let mut group = benchmark.benchmark_group("contact_evaluate");
+    group.sample_size(10);
+    for circumferential in CIRCUMFERENTIAL {
+        let spec = |a: f64, b: f64| TubeSpec {
+            inner_radius: a,
+            outer_radius: b,
+            length: std::f64::consts::PI,
+            circumferential,
+            radial: 1,
+            axial: circumferential / 2,
+        };
+        let inner = tube(spec(0.8, 1.0));
+        let mesh = tavi_solver::mesh::generate::union(&inner, &tube(spec(1.0, 1.2)), 10, "outer.");
+        let width = std::f64::consts::TAU / circumferential as f64;
+        let slave = ContactSurface::from_tag(&mesh, 2).expect("the inner tube's outer wall");
+        let master = ContactSurface::from_tag(&mesh, 11).expect("the outer tube's inner wall");
+        let expanded: Vec<f64> = (0..mesh.n_nodes())
+            .flat_map(|n| {
+                let x = mesh.nodes[n];
+                let s = if n < inner.n_nodes() {
+                    0.1 * width
+                } else {
+                    0.0
+                };
+                [s * x.x, s * x.y, 0.0]
+            })
+            .collect();
+        let n = slave.nodes.len();
+        let hosts = master.nodes.clone();
+        let guests = slave.nodes.clone();
+        let friction = Coulomb { coefficient: 0.1 };
+        let surfaces = Contact::new(vec![Interaction::Surface {
+            slave,
+            master,
+            penalty: Penalty {
+                normal: 1e3,
+                tangential: 1e3,
+                friction,
+            },
+            search_distance: width,
+        }]);
+        let spheres = Contact::new(vec![Interaction::Sphere(SphereModel::new(
+            &mesh, hosts, guests, width, 1.0, friction,
+        ))]);
+        group.throughput(Throughput::Elements(n as u64));
+        for (name, contact) in [("node_to_surface", &surfaces), ("sphere_model", &spheres)] {
+            group.bench_with_input(BenchmarkId::new(name, n), &expanded, |b, u| {
+                b.iter(|| black_box(contact.evaluate(&mesh, u, true)))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(contact, queries, hierarchy, evaluations);
 criterion_main!(contact);

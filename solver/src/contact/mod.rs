@@ -18,7 +18,9 @@
 //!   g = |x_b − x_a| − r, c = (1, −1).
 //!
 //! With penalty k_N [N/m] (ε_N times the slave's tributary area, or the
-//! sphere spring's stiffness) an active element (g < 0) carries the normal
+//! sphere spring's stiffness) an active element (g ≤ 0: a node exactly on
+//! the surface is active with zero force, so bodies that start touching
+//! are held from the first iteration) carries the normal
 //! force f_N = −k_N g and adds to the internal force and tangent
 //!   r = k_N g ∇g,  K = k_N (∇g ⊗ ∇g + g ∇²g),
 //! the exact derivatives of the energy ½ k_N g². Friction adds the
@@ -52,6 +54,13 @@ use std::collections::BTreeMap;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use surface::ContactSurface;
+
+/// How far beyond its closest triangle (in barycentric coordinates) a
+/// slave node keeps that triangle's plane as its contact: a node on the
+/// master's boundary edge (the corner of a block on a block) would
+/// otherwise switch in and out with the rounding of its projection, and
+/// Newton would chatter.
+const EDGE_TOLERANCE: f64 = 1e-2;
 
 /// Penalty parameters of a node-to-obstacle or node-to-surface pair.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -267,7 +276,7 @@ impl Contact {
                         let Some(p) = obstacle.proximity(&position(node), t) else {
                             continue;
                         };
-                        if p.gap >= 0.0 {
+                        if p.gap > 0.0 {
                             continue;
                         }
                         let curvature = p.curvature;
@@ -309,7 +318,7 @@ impl Contact {
                         let triangle = master.triangles[projection.triangle];
                         let x = triangle.map(position);
                         let g = node_to_surface::normal_gap(&xs, [&x[0], &x[1], &x[2]]);
-                        if g.gap >= 0.0 || g.barycentric.iter().any(|&b| b < -1e-9) {
+                        if g.gap > 0.0 || g.barycentric.iter().any(|&b| b < -EDGE_TOLERANCE) {
                             continue;
                         }
                         let mut nodes = vec![node];
