@@ -237,7 +237,8 @@ def arguments(description):
     return p.parse_args()
 
 
-def main(description, solve_level):
+def main(description, solve_level,
+         linear_solver="MUMPS sparse Cholesky through PETSc KSP preonly"):
     """Runs `solve_level(problem, level, path) -> (uh, scalars, units, timer)`
     (timer: setup_s, assembly_s, solve_s, total_s from the mesh file to the
     solution, relative_residual) over the problem's levels and writes the outputs (or, with --bench,
@@ -296,7 +297,7 @@ def main(description, solve_level):
         f'date = "{date}"',
         f"wall_time_s = {time.perf_counter() - wall:.3f}",
         'installed_with = "apt-get install -y python3-dolfinx libopenblas0-openmp (Debian 12)"',
-        'linear_solver = "MUMPS sparse Cholesky through PETSc KSP preonly"',
+        f'linear_solver = "{linear_solver}"',
         "",
         "[versions]",
     ] + [f'{k} = "{v}"' for k, v in versions().items()]

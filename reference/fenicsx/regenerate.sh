@@ -2,7 +2,8 @@
 # Regenerates the FEniCSx reference outputs of every case that names one:
 # installs dolfinx from Debian's packages if missing, writes each case's
 # meshes and problem with `vv export`, and solves them with the case's
-# script. Run from anywhere; takes about two minutes on 2 cores.
+# script. Run from anywhere; takes about five minutes on 2 cores (the
+# Hertz contact's finest level alone two).
 #
 #   reference/fenicsx/regenerate.sh            # every shared case
 #   reference/fenicsx/regenerate.sh lame-cylinder
@@ -26,11 +27,18 @@ declare -A script=(
     [mms-linear-elastic]=linear_elastic_mms.py
     [mms-linear-elastic-tube]=linear_elastic_mms.py
     [lame-cylinder]=lame_cylinder.py
+    [hertz-contact]=hertz_contact.py
+)
+declare -A case_file=(
+    [mms-linear-elastic]=cases/verification/mms-linear-elastic.toml
+    [mms-linear-elastic-tube]=cases/verification/mms-linear-elastic-tube.toml
+    [lame-cylinder]=cases/verification/lame-cylinder.toml
+    [hertz-contact]=cases/contact/hertz-paraboloid-on-flat.toml
 )
 cases=("$@")
-[ ${#cases[@]} -gt 0 ] || cases=(mms-linear-elastic mms-linear-elastic-tube lame-cylinder)
+[ ${#cases[@]} -gt 0 ] || cases=(mms-linear-elastic mms-linear-elastic-tube lame-cylinder hertz-contact)
 for case in "${cases[@]}"; do
     out="reference/fenicsx/$case"
-    target/release/vv export "cases/verification/$case.toml" --out "$out"
+    target/release/vv export "${case_file[$case]}" --out "$out"
     /usr/bin/python3 "reference/fenicsx/${script[$case]}" "$out"
 done

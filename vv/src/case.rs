@@ -100,6 +100,13 @@ pub enum CaseKind {
     /// A paraboloidal tip pressed on a rigid flat by penalty contact,
     /// against Hertz's theory, over a refinement and a penalty study.
     HertzContact,
+    /// An elastic block pressed on a rigid plane and dragged: sticks below μN, slides at μN.
+    SlidingBlock,
+    /// Two non-matching meshes pressed together by a uniform pressure: the contact patch test, one- and two-pass.
+    ContactPatch,
+    /// The deployment paper's sphere contact model holding a
+    /// self-expanding ring of springs inside an elastic tube.
+    SphereContactRing,
     /// A rigid cylinder expanding an elastic tube through frictionless penalty contact, against Lamé.
     CylinderExpansion,
 }
@@ -116,6 +123,9 @@ impl CaseKind {
             CaseKind::UniaxialStretch => "uniaxial-stretch",
             CaseKind::RigidRotation => "rigid-rotation",
             CaseKind::HertzContact => "hertz-contact",
+            CaseKind::SlidingBlock => "sliding-block",
+            CaseKind::ContactPatch => "contact-patch",
+            CaseKind::SphereContactRing => "sphere-contact-ring",
             CaseKind::CylinderExpansion => "cylinder-expansion",
         }
     }
@@ -187,6 +197,13 @@ pub struct CaseFile {
     /// For `hertz-contact` cases: the tip, the block, the indentation and
     /// the studies.
     pub hertz: Option<crate::verification::contact::hertz::HertzSpec>,
+    /// For `sliding-block` cases.
+    pub sliding: Option<crate::verification::contact::sliding::SlidingSpec>,
+    /// For `contact-patch` cases.
+    pub patch: Option<crate::verification::contact::patch::PatchSpec>,
+    /// For `sphere-contact-ring` cases: the tube, the ring, the contact
+    /// and the sphere-radius study.
+    pub ring: Option<crate::verification::contact::sphere_ring::RingSpec>,
     /// For `cylinder-expansion` cases.
     pub expansion: Option<crate::verification::contact::expansion::ExpansionSpec>,
     /// Outputs of an external code that solved the same problem on the
@@ -815,6 +832,18 @@ pub fn parse(path: &Path, source: String, tier: Tier) -> Result<Case, CaseError>
         }
         CaseKind::HertzContact => {
             crate::verification::contact::hertz::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::SlidingBlock => {
+            crate::verification::contact::sliding::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::ContactPatch => {
+            crate::verification::contact::patch::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::SphereContactRing => {
+            crate::verification::contact::sphere_ring::setup(path, &source, &file)?;
             (Vec::new(), None)
         }
         CaseKind::CylinderExpansion => {

@@ -27,6 +27,9 @@ pub fn mesh_file(label: &str) -> String {
 
 /// Writes the meshes and `problem.json` of `case` under `out`.
 pub fn export(case: &Case, out: &Path) -> Result<(), String> {
+    if case.file.kind == CaseKind::HertzContact {
+        return crate::verification::contact::hertz::export(case, out);
+    }
     let mut levels = Vec::new();
     for (index, spec) in case.levels.iter().enumerate() {
         let label = spec.label();
@@ -134,13 +137,21 @@ pub fn export(case: &Case, out: &Path) -> Result<(), String> {
         | CaseKind::UniaxialStretch
         | CaseKind::RigidRotation
         | CaseKind::HertzContact
+        | CaseKind::ContactPatch
+        | CaseKind::SlidingBlock
+        | CaseKind::SphereContactRing
         | CaseKind::CylinderExpansion => {
             unreachable!("has no (E, ν) material: rejected above")
         }
     }
+    write_problem(out, &problem)
+}
+
+/// Writes `problem.json` under `out` atomically.
+pub fn write_problem(out: &Path, problem: &Value) -> Result<(), String> {
     let path = out.join("problem.json");
     let tmp = out.join("problem.json.tmp");
-    let text = serde_json::to_string_pretty(&problem).expect("JSON values serialise") + "\n";
+    let text = serde_json::to_string_pretty(problem).expect("JSON values serialise") + "\n";
     std::fs::write(&tmp, text)
         .and_then(|()| std::fs::rename(&tmp, &path))
         .map_err(|e| format!("{}: {e}", path.display()))

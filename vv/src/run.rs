@@ -229,6 +229,11 @@ fn run_case(c: &case::Case, out: &Path, progress: &dyn Fn(&str)) -> Result<CaseR
         CaseKind::UniaxialStretch => crate::verification::uniaxial::run(c, progress)?,
         CaseKind::RigidRotation => crate::verification::rigid_rotation::run(c, progress)?,
         CaseKind::HertzContact => crate::verification::contact::hertz::run(c, out, progress)?,
+        CaseKind::SlidingBlock => crate::verification::contact::sliding::run(c, out, progress)?,
+        CaseKind::ContactPatch => crate::verification::contact::patch::run(c, out, progress)?,
+        CaseKind::SphereContactRing => {
+            crate::verification::contact::sphere_ring::run(c, out, progress)?
+        }
         CaseKind::CylinderExpansion => {
             crate::verification::contact::expansion::run(c, out, progress)?
         }

@@ -65,14 +65,26 @@ fn scripts_reproduce_the_committed_outputs() {
     if !fenicsx() {
         return;
     }
-    for (name, script) in [
-        ("lame-cylinder", "lame_cylinder.py"),
-        ("mms-linear-elastic", "linear_elastic_mms.py"),
+    for (name, script, case_file) in [
+        (
+            "lame-cylinder",
+            "lame_cylinder.py",
+            "cases/verification/lame-cylinder.toml",
+        ),
+        (
+            "mms-linear-elastic",
+            "linear_elastic_mms.py",
+            "cases/verification/mms-linear-elastic.toml",
+        ),
+        (
+            "hertz-contact",
+            "hertz_contact.py",
+            "cases/contact/hertz-paraboloid-on-flat.toml",
+        ),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().to_str().unwrap();
-        let case_file = format!("cases/verification/{name}.toml");
-        let e = vv(&["export", &case_file, "--out", out]);
+        let e = vv(&["export", case_file, "--out", out]);
         assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
         let committed = root().join("reference/fenicsx").join(name);
         let reference = json(&committed.join("results.json"));

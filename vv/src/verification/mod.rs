@@ -47,6 +47,9 @@ pub fn solve_case_level(
         CaseKind::UniaxialStretch
         | CaseKind::RigidRotation
         | CaseKind::HertzContact
+        | CaseKind::ContactPatch
+        | CaseKind::SlidingBlock
+        | CaseKind::SphereContactRing
         | CaseKind::CylinderExpansion => Err(CaseError::new(
             &case.path,
             "",

@@ -383,15 +383,6 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
         measured(finest.pressure_spread, "1", None, "analytic"),
     );
     m.insert(
-        "penalty_effect".into(),
-        measured(
-            p * setup.compliance() / setup.expansion - 1.0,
-            "1",
-            None,
-            "analytic",
-        ),
-    );
-    m.insert(
         "newton.iterations.max".into(),
         measured(iterations as f64, "1", None, "analytic"),
     );

@@ -86,6 +86,10 @@ pub struct HertzSpec {
     pub penalty_study_divisions: Spanned<usize>,
     /// z* of the approach.
     pub probe_depth: Spanned<String>,
+    /// FEniCSx's solution of the same problem on the same meshes
+    /// (`reference/fenicsx/hertz_contact.py`), as the folder holding its
+    /// `results.json`, relative to the case file.
+    pub fenicsx: Option<Spanned<String>>,
 }
 
 /// A `hertz-contact` case, checked and in SI.
@@ -102,6 +106,8 @@ pub struct Setup {
     pub penalty_study: Vec<f64>,
     pub penalty_study_divisions: usize,
     pub probe_depth: f64,
+    /// The FEniCSx reference folder, resolved.
+    pub fenicsx: Option<std::path::PathBuf>,
 }
 
 /// Hertz's contact of a paraboloid of radius R on a rigid flat.
@@ -221,7 +227,28 @@ pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseEr
             "expected a depth inside the block (below its height)".into(),
         );
     }
+    let fenicsx = match &spec.fenicsx {
+        Some(folder) => {
+            let dir = path
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join(folder.get_ref());
+            if !dir.join("results.json").is_file() {
+                return f.error(
+                    Some(folder.span()),
+                    "fenicsx",
+                    format!(
+                        "expected a folder holding FEniCSx's results.json, found none at {}",
+                        dir.display()
+                    ),
+                );
+            }
+            Some(dir)
+        }
+        None => None,
+    };
     Ok(Setup {
+        fenicsx,
         elastic,
         radius,
         width,
@@ -591,6 +618,11 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
         "newton.iterations.max".into(),
         measured(iterations as f64, "1", None, "analytic"),
     );
+    let mut external_plots = Vec::new();
+    if let Some(folder) = &setup.fenicsx {
+        external_plots = compare_with_fenicsx(&setup, folder, &levels, &mut measured_values)
+            .map_err(|e| fail(format!("hertz.fenicsx: {}: {e}", folder.display())))?;
+    }
     let quantities = case.judge(&measured_values)?;
     let mut artifacts = Vec::new();
     if case.file.output.vtu.unwrap_or(true) {
@@ -624,8 +656,134 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
         artifacts,
         comparisons: vec![],
         external: None,
-        plots: plots(&setup, &finest, &study),
+        plots: plots(&setup, &finest, &study)
+            .into_iter()
+            .chain(external_plots)
+            .collect(),
     })
+}
+
+/// The quantities FEniCSx's script reports, as `vv` measures them.
+const SHARED: [&str; 4] = ["force", "contact_radius", "peak_pressure", "approach"];
+
+/// Holds our levels against FEniCSx's solution of the same problem on the
+/// same meshes (its penalty integrated by a degree-2 facet rule, ours
+/// lumped at the nodes: two discretisations of one penalised problem):
+/// `fenicsx.<q>.max_rel_difference` over the levels, and FEniCSx's own
+/// errors against Hertz at its force, `fenicsx.<q>.rel_error.finest`, so
+/// the report says which code is closer to Hertz. Returns the figure of
+/// both codes' errors against h.
+fn compare_with_fenicsx(
+    setup: &Setup,
+    folder: &Path,
+    levels: &[Level],
+    measured_values: &mut BTreeMap<String, Measured>,
+) -> Result<Vec<Plot>, String> {
+    let path = folder.join("results.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let reference: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let theirs = |label: &str, q: &str| -> Result<f64, String> {
+        reference["levels"]
+            .as_array()
+            .and_then(|ls| ls.iter().find(|l| l["label"] == label))
+            .and_then(|l| l["scalars"][q].as_f64())
+            .ok_or_else(|| format!("{}: no scalar {q:?} for level {label}", path.display()))
+    };
+    let hertz = setup.hertz();
+    let exact = |q: &str, force: f64| match q {
+        "contact_radius" => Some(hertz.contact_radius(force)),
+        "peak_pressure" => Some(hertz.peak_pressure(force)),
+        "approach" => Some(hertz.approach_to_depth(force, setup.probe_depth)),
+        _ => None,
+    };
+    let h: Vec<f64> = levels.iter().map(|l| l.h).collect();
+    let mut series = Vec::new();
+    for q in SHARED {
+        let mut difference: f64 = 0.0;
+        let mut errors = Vec::new();
+        for level in levels {
+            let value = theirs(&level.label, q)?;
+            difference = difference.max((level.scalars[q] / value - 1.0).abs());
+            if let Some(e) = exact(q, theirs(&level.label, "force")?) {
+                errors.push((value / e - 1.0).abs());
+            }
+        }
+        measured_values.insert(
+            format!("fenicsx.{q}.max_rel_difference"),
+            measured(difference, "1", None, "analytic"),
+        );
+        if let Some(&last) = errors.last() {
+            measured_values.insert(
+                format!("fenicsx.{q}.rel_error.finest"),
+                measured(last, "1", None, "analytic"),
+            );
+            if q != "contact_radius" {
+                series.push(PlotSeries {
+                    label: format!("FEniCSx, {q} (consistent penalty)"),
+                    x: h.clone(),
+                    y: errors,
+                    style: SeriesStyle::Points,
+                });
+                series.push(PlotSeries {
+                    label: format!("vv, {q} (lumped penalty)"),
+                    x: h.clone(),
+                    y: levels.iter().map(|l| l.errors[q]).collect(),
+                    style: SeriesStyle::Line,
+                });
+            }
+        }
+    }
+    Ok(vec![Plot {
+        name: "fenicsx".into(),
+        title: "Error against Hertz: vv and FEniCSx on the same meshes".into(),
+        x_label: "tip cell h [m]".into(),
+        y_label: "relative error".into(),
+        log_x: true,
+        log_y: true,
+        series,
+    }])
+}
+
+/// `vv export` of a hertz-contact case: each level's graded mesh as MSH 2.2
+/// (`meshes/<n>x<n>x<n>.msh`, its faces tagged `x0` … `z1`) and
+/// `problem.json` with the material, the `[hertz]` values in SI and the
+/// levels, for `reference/fenicsx/hertz_contact.py`.
+pub fn export(case: &Case, out: &Path) -> Result<(), String> {
+    let setup = setup(&case.path, &case.source, &case.file).map_err(|e| e.to_string())?;
+    let mut levels = Vec::new();
+    for &n in &setup.divisions {
+        let label = format!("{n}x{n}x{n}");
+        let file = crate::export::mesh_file(&label);
+        let mesh = setup.mesh(n);
+        let path = out.join(&file);
+        std::fs::create_dir_all(path.parent().expect("meshes/ has a parent"))
+            .and_then(|()| tavi_solver::mesh::gmsh::write_msh22(&mesh, &path))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        levels.push(serde_json::json!({
+            "label": label,
+            "mesh": file,
+            "nodes": mesh.n_nodes(),
+            "cells": mesh.n_tets(),
+        }));
+    }
+    let problem = serde_json::json!({
+        "case": case.file.name,
+        "kind": case.file.kind.as_str(),
+        "material": {
+            "model": "linear-elastic",
+            "youngs_modulus": setup.elastic.youngs_modulus(),
+            "poissons_ratio": setup.elastic.poissons_ratio(),
+        },
+        "hertz": {
+            "radius": setup.radius,
+            "indentation": setup.indentation,
+            "penalty": setup.penalty,
+            "probe_depth": setup.probe_depth,
+        },
+        "levels": levels,
+    });
+    crate::export::write_problem(out, &problem)
 }
 
 /// The finest level's contact pressures against Hertz's ellipse, and the

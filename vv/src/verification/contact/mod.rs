@@ -7,6 +7,9 @@
 
 pub mod expansion;
 pub mod hertz;
+pub mod patch;
+pub mod sliding;
+pub mod sphere_ring;
 
 use crate::case::{CaseError, CaseFile};
 use crate::compare::Measured;
@@ -79,7 +82,7 @@ impl Fields<'_> {
                 Some(s.span()),
                 field,
                 format!(
-                    "expected a positive {}, found {:?}",
+                    "expected a positive quantity ({}), found {:?}",
                     dimension.describe(),
                     s.get_ref()
                 ),
