@@ -53,7 +53,14 @@ fn hertz_matches_an_independent_evaluation_of_hertz() {
             "penalty_study = [\"1e10 Pa/m\", \"1e11 Pa/m\", \"1e12 Pa/m\", \"1e13 Pa/m\", \"1e14 Pa/m\"]",
             "penalty_study = [\"1e11 Pa/m\", \"1e12 Pa/m\", \"1e13 Pa/m\"]",
         )
-        .replace("penalty_study_divisions = 11", "penalty_study_divisions = 8");
+        .replace("penalty_study_divisions = 11", "penalty_study_divisions = 8")
+        .replace(
+            "fenicsx = \"../../reference/fenicsx/hertz-contact\"",
+            &format!(
+                "fenicsx = {:?}",
+                repo_root().join("reference/fenicsx/hertz-contact")
+            ),
+        );
     let file = write(dir.path(), "hertz.toml", &text);
     let out = dir.path().join("run");
     vv_run(&[&file], &out);
@@ -78,6 +85,11 @@ fn hertz_matches_an_independent_evaluation_of_hertz() {
     assert!(errors[2] < errors[0] && errors[2] < 0.08, "{errors:?}");
     let reported = quantity(c, "order.peak_pressure");
     assert!((order(&h, &errors) - reported).abs() < 1e-9, "{reported}");
+    // FEniCSx on the same three meshes agrees to 2e-3 (the case's bound).
+    for q in ["force", "contact_radius", "peak_pressure", "approach"] {
+        let d = quantity(c, &format!("fenicsx.{q}.max_rel_difference"));
+        assert!(d < 2e-3, "{q}: {d}");
+    }
     let vtu =
         std::fs::read_to_string(out.join("fields/hertz-paraboloid-on-flat-finest.vtu")).unwrap();
     assert!(vtu.contains("Name=\"contact_pressure\""));

@@ -461,29 +461,7 @@ fn three_grid_gci(
             },
         );
     }
-    Ok(Gci {
-        quantity: name.into(),
-        unit: unit.into(),
-        h: hh,
-        phi,
-        r21: g.r21,
-        r32: g.r32,
-        p: g.p,
-        p_iterations: g.p_iterations,
-        convergence: match (g.oscillatory, g.diverging) {
-            (true, _) => "oscillatory",
-            (false, true) => "diverging",
-            (false, false) => "monotone",
-        }
-        .into(),
-        phi_ext: g.phi_ext,
-        ea21: g.ea21,
-        e_ext21: g.e_ext21,
-        gci21: g.gci21,
-        gci32: g.gci32,
-        asymptotic_ratio: g.asymptotic_ratio,
-        exact: limit.map(|(v, _)| v),
-    })
+    Ok(g.record(name.into(), unit, hh, phi, limit.map(|(v, _)| v)))
 }
 
 fn study_error(case: &Case, what: &str, err: impl std::fmt::Display) -> CaseError {

@@ -157,6 +157,43 @@ pub struct GciOutcome {
     pub asymptotic_ratio: f64,
 }
 
+impl GciOutcome {
+    /// The results' record of this outcome for `quantity` on the grids `h`
+    /// (finest first) with values `phi`, and its exact value if known.
+    pub fn record(
+        &self,
+        quantity: String,
+        unit: &str,
+        h: [f64; 3],
+        phi: [f64; 3],
+        exact: Option<f64>,
+    ) -> crate::results::Gci {
+        crate::results::Gci {
+            quantity,
+            unit: unit.into(),
+            h,
+            phi,
+            r21: self.r21,
+            r32: self.r32,
+            p: self.p,
+            p_iterations: self.p_iterations,
+            convergence: match (self.oscillatory, self.diverging) {
+                (true, _) => "oscillatory",
+                (false, true) => "diverging",
+                (false, false) => "monotone",
+            }
+            .into(),
+            phi_ext: self.phi_ext,
+            ea21: self.ea21,
+            e_ext21: self.e_ext21,
+            gci21: self.gci21,
+            gci32: self.gci32,
+            asymptotic_ratio: self.asymptotic_ratio,
+            exact,
+        }
+    }
+}
+
 /// Result of the two-grid GCI with an assumed order (Roache 1998).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GciTwoGridOutcome {

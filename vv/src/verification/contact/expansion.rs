@@ -19,7 +19,7 @@
 //! Lamé's u_r(r) at that pressure: the hoop strain u_r/r at the inner and
 //! outer walls.
 
-use super::{Fields, PENALTY, elastic, measured, newton_effort, write_contact_vtu};
+use super::{PENALTY, elastic, measured, newton_effort, own_table, write_contact_vtu};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
 use crate::results::{Artifact, Effort, Level, OrderFit, Plot, PlotSeries, SeriesStyle, Study};
@@ -77,31 +77,16 @@ pub struct Setup {
 }
 
 pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseError> {
-    crate::verification::uniaxial::reject_foreign_tables(path, source, file, "expansion")?;
-    let Some(spec) = &file.expansion else {
-        return Err(CaseError::new(
-            path,
-            source,
-            None,
-            "expansion: a cylinder-expansion case needs an [expansion] table (inner_radius, outer_radius, length, divisions, expansion, penalty, load_steps)",
-        ));
-    };
-    let elastic = elastic(path, source, file)?;
-    let f = Fields {
+    let (spec, f) = own_table(
         path,
         source,
-        table: "expansion",
-    };
-    let a = f.positive(&spec.inner_radius, "inner_radius", Dimension::LENGTH)?;
-    let b = f.positive(&spec.outer_radius, "outer_radius", Dimension::LENGTH)?;
-    if b <= a {
-        return f.error(
-            Some(spec.outer_radius.span()),
-            "outer_radius",
-            "expected an outer radius above the inner one".into(),
-        );
-    }
-    let length = f.positive(&spec.length, "length", Dimension::LENGTH)?;
+        file,
+        "expansion",
+        file.expansion.as_ref(),
+        "inner_radius, outer_radius, length, divisions, expansion, penalty, load_steps",
+    )?;
+    let elastic = elastic(path, source, file)?;
+    let (a, b, length) = f.tube(&spec.inner_radius, &spec.outer_radius, &spec.length)?;
     let divisions = spec.divisions.get_ref().clone();
     if divisions.len() < 3
         || divisions

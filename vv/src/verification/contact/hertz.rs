@@ -33,12 +33,10 @@
 //! once it is large: the change between successive penalties falls as
 //! 1/ε_N (the penetration is p/ε_N).
 
-use super::{Fields, PENALTY, elastic, measured, newton_effort, write_contact_vtu};
+use super::{PENALTY, elastic, measured, newton_effort, own_table, write_contact_vtu};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{
-    Artifact, Effort, Gci, Level, OrderFit, Plot, PlotSeries, SeriesStyle, Study,
-};
+use crate::results::{Artifact, Effort, Level, OrderFit, Plot, PlotSeries, SeriesStyle, Study};
 use crate::run::Outcome;
 use crate::units::Dimension;
 use crate::verification::convergence::{least_squares_order, pairwise_orders};
@@ -155,21 +153,15 @@ impl Hertz {
 }
 
 pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseError> {
-    crate::verification::uniaxial::reject_foreign_tables(path, source, file, "hertz")?;
-    let Some(spec) = &file.hertz else {
-        return Err(CaseError::new(
-            path,
-            source,
-            None,
-            "hertz: a hertz-contact case needs a [hertz] table (radius, width, height, indentation, grading, divisions, penalty, penalty_study, penalty_study_divisions, probe_depth)",
-        ));
-    };
-    let elastic = elastic(path, source, file)?;
-    let f = Fields {
+    let (spec, f) = own_table(
         path,
         source,
-        table: "hertz",
-    };
+        file,
+        "hertz",
+        file.hertz.as_ref(),
+        "radius, width, height, indentation, grading, divisions, penalty, penalty_study, penalty_study_divisions, probe_depth",
+    )?;
+    let elastic = elastic(path, source, file)?;
     let radius = f.positive(&spec.radius, "radius", Dimension::LENGTH)?;
     let width = f.positive(&spec.width, "width", Dimension::LENGTH)?;
     let height = f.positive(&spec.height, "height", Dimension::LENGTH)?;
@@ -538,29 +530,13 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
             format!("gci.{name}.gci21"),
             measured(g.gci21, "1", None, "analytic"),
         );
-        gci.push(Gci {
-            quantity: format!("{name} / Hertz"),
-            unit: "1".into(),
-            h: [h[k - 1], h[k - 2], h[k - 3]],
-            phi: [phi[k - 1], phi[k - 2], phi[k - 3]],
-            r21: g.r21,
-            r32: g.r32,
-            p: g.p,
-            p_iterations: g.p_iterations,
-            convergence: match (g.oscillatory, g.diverging) {
-                (true, _) => "oscillatory",
-                (false, true) => "diverging",
-                (false, false) => "monotone",
-            }
-            .into(),
-            phi_ext: g.phi_ext,
-            ea21: g.ea21,
-            e_ext21: g.e_ext21,
-            gci21: g.gci21,
-            gci32: g.gci32,
-            asymptotic_ratio: g.asymptotic_ratio,
-            exact: Some(1.0),
-        });
+        gci.push(g.record(
+            format!("{name} / Hertz"),
+            "1",
+            [h[k - 1], h[k - 2], h[k - 3]],
+            [phi[k - 1], phi[k - 2], phi[k - 3]],
+            Some(1.0),
+        ));
     }
     measured_values.insert(
         "contact_radius_over_tip_cell.finest".into(),

@@ -91,6 +91,25 @@ impl Fields<'_> {
         Ok(value)
     }
 
+    /// A tube's inner and outer radii and length, a < b.
+    pub fn tube(
+        &self,
+        inner: &Spanned<String>,
+        outer: &Spanned<String>,
+        length: &Spanned<String>,
+    ) -> Result<(f64, f64, f64), CaseError> {
+        let a = self.positive(inner, "inner_radius", Dimension::LENGTH)?;
+        let b = self.positive(outer, "outer_radius", Dimension::LENGTH)?;
+        if b <= a {
+            return self.error(
+                Some(outer.span()),
+                "outer_radius",
+                "expected an outer radius above the inner one".into(),
+            );
+        }
+        Ok((a, b, self.positive(length, "length", Dimension::LENGTH)?))
+    }
+
     /// Each entry of a list of positive quantities.
     pub fn positive_list(
         &self,
@@ -144,6 +163,39 @@ impl Fields<'_> {
         }
         Ok(v)
     }
+}
+
+/// The kind's own table of a case file (any table another kind owns is
+/// refused), with a reader for its fields; `fields` lists them for the
+/// error when the table is missing.
+pub(crate) fn own_table<'a, T>(
+    path: &'a Path,
+    source: &'a str,
+    file: &CaseFile,
+    table: &'static str,
+    spec: Option<&'a T>,
+    fields: &str,
+) -> Result<(&'a T, Fields<'a>), CaseError> {
+    crate::verification::uniaxial::reject_foreign_tables(path, source, file, table)?;
+    let spec = spec.ok_or_else(|| {
+        CaseError::new(
+            path,
+            source,
+            None,
+            format!(
+                "{table}: a {} case needs a [{table}] table ({fields})",
+                file.kind.as_str()
+            ),
+        )
+    })?;
+    Ok((
+        spec,
+        Fields {
+            path,
+            source,
+            table,
+        },
+    ))
 }
 
 /// The `[material]` of a contact case: linear elasticity, as the closed

@@ -31,7 +31,7 @@
 //! (segment-to-segment) discretisation would pass exactly; it is not
 //! implemented.
 
-use super::{Fields, PENALTY, elastic, measured, write_contact_vtu};
+use super::{PENALTY, elastic, measured, own_table, write_contact_vtu};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
 use crate::results::{Artifact, Plot, PlotSeries, SeriesStyle};
@@ -80,20 +80,14 @@ pub struct Setup {
 }
 
 pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseError> {
-    crate::verification::uniaxial::reject_foreign_tables(path, source, file, "patch")?;
-    let Some(spec) = &file.patch else {
-        return Err(CaseError::new(
-            path,
-            source,
-            None,
-            "patch: a contact-patch case needs a [patch] table (size, lower_divisions, upper_divisions, pressure, penalties)",
-        ));
-    };
-    let f = Fields {
+    let (spec, f) = own_table(
         path,
         source,
-        table: "patch",
-    };
+        file,
+        "patch",
+        file.patch.as_ref(),
+        "size, lower_divisions, upper_divisions, pressure, penalties",
+    )?;
     for (field, d) in [
         ("lower_divisions", &spec.lower_divisions),
         ("upper_divisions", &spec.upper_divisions),

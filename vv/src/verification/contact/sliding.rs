@@ -21,7 +21,7 @@
 //!   clamped block concentrates (partial slip, as in Cattaneo–Mindlin), so
 //!   the curve T(s) bends over before it reaches μN.
 
-use super::{Fields, PENALTY, elastic, measured, write_contact_vtu};
+use super::{PENALTY, elastic, measured, own_table, write_contact_vtu};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
 use crate::results::{Artifact, Plot, PlotSeries, SeriesStyle};
@@ -80,20 +80,14 @@ pub struct Setup {
 }
 
 pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseError> {
-    crate::verification::uniaxial::reject_foreign_tables(path, source, file, "sliding")?;
-    let Some(spec) = &file.sliding else {
-        return Err(CaseError::new(
-            path,
-            source,
-            None,
-            "sliding: a sliding-block case needs a [sliding] table (size, divisions, friction, penalty, tangential_penalty, press, press_steps, drag, drag_steps)",
-        ));
-    };
-    let f = Fields {
+    let (spec, f) = own_table(
         path,
         source,
-        table: "sliding",
-    };
+        file,
+        "sliding",
+        file.sliding.as_ref(),
+        "size, divisions, friction, penalty, tangential_penalty, press, press_steps, drag, drag_steps",
+    )?;
     let mut size = [0.0; 3];
     for (l, s) in size.iter_mut().zip(&spec.size) {
         *l = f.positive(s, "size", Dimension::LENGTH)?;

@@ -66,7 +66,7 @@
 //!   solution) balances the contact forces reported on the ring, reversed
 //!   onto their host vertices (Newton's third law).
 
-use super::{Fields, STIFFNESS, elastic, measured, newton_effort, write_contact_vtu};
+use super::{STIFFNESS, elastic, measured, newton_effort, own_table, write_contact_vtu};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
 use crate::results::{Artifact, Effort, Level, Plot, PlotSeries, SeriesStyle, Study};
@@ -151,31 +151,16 @@ pub struct Setup {
 /// Reads and checks the `[ring]` table and the material of a
 /// `sphere-contact-ring` case.
 pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseError> {
-    crate::verification::uniaxial::reject_foreign_tables(path, source, file, "ring")?;
-    let Some(spec) = &file.ring else {
-        return Err(CaseError::new(
-            path,
-            source,
-            None,
-            "ring: a sphere-contact-ring case needs a [ring] table (inner_radius, outer_radius, length, divisions, vertices, crimped_radius, deployed_radius, shape_memory_stiffness, strut_stiffness, contact_stiffness, friction, sphere_radii, standard_radius, load_steps)",
-        ));
-    };
-    let elastic = elastic(path, source, file)?;
-    let f = Fields {
+    let (spec, f) = own_table(
         path,
         source,
-        table: "ring",
-    };
-    let a = f.positive(&spec.inner_radius, "inner_radius", Dimension::LENGTH)?;
-    let b = f.positive(&spec.outer_radius, "outer_radius", Dimension::LENGTH)?;
-    if b <= a {
-        return f.error(
-            Some(spec.outer_radius.span()),
-            "outer_radius",
-            "expected an outer radius above the inner one".into(),
-        );
-    }
-    let length = f.positive(&spec.length, "length", Dimension::LENGTH)?;
+        file,
+        "ring",
+        file.ring.as_ref(),
+        "inner_radius, outer_radius, length, divisions, vertices, crimped_radius, deployed_radius, shape_memory_stiffness, strut_stiffness, contact_stiffness, friction, sphere_radii, standard_radius, load_steps",
+    )?;
+    let elastic = elastic(path, source, file)?;
+    let (a, b, length) = f.tube(&spec.inner_radius, &spec.outer_radius, &spec.length)?;
     let divisions = *spec.divisions.get_ref();
     let [nc, nr, nz] = divisions;
     if nc < 12 || nr < 1 || nz < 2 || nz % 2 != 0 || nc * nr * nz > 100_000 {
