@@ -54,13 +54,7 @@ fn hertz_matches_an_independent_evaluation_of_hertz() {
             "penalty_study = [\"1e11 Pa/m\", \"1e12 Pa/m\", \"1e13 Pa/m\"]",
         )
         .replace("penalty_study_divisions = 11", "penalty_study_divisions = 8")
-        .replace(
-            "fenicsx = \"../../reference/fenicsx/hertz-contact\"",
-            &format!(
-                "fenicsx = {:?}",
-                repo_root().join("reference/fenicsx/hertz-contact")
-            ),
-        );
+                .replace("../../reference/", &format!("{}/reference/", repo_root().display()));
     let file = write(dir.path(), "hertz.toml", &text);
     let out = dir.path().join("run");
     vv_run(&[&file], &out);

@@ -129,8 +129,13 @@ fn measure(
     crate::export::export(case, scratch.path())?;
     let me = std::env::current_exe().map_err(|e| format!("cannot find vv itself: {e}"))?;
     let mut levels = Vec::new();
-    for spec in &case.levels {
-        let label = spec.label();
+    let labels: Vec<String> = match case.file.kind {
+        crate::case::CaseKind::HertzContact => {
+            crate::verification::contact::hertz::level_labels(case).map_err(|e| e.to_string())?
+        }
+        _ => case.levels.iter().map(|l| l.label()).collect(),
+    };
+    for label in labels {
         let ours = || {
             let mut c = Command::new(&me);
             c.arg("bench-worker")
@@ -267,6 +272,19 @@ fn machine() -> String {
 /// The worker: solves level `label` of `case` from the mesh file `vv
 /// export` wrote under `folder`, and returns its timer readings.
 pub fn worker(case: &Case, folder: &Path, label: &str) -> Result<WorkerReport, String> {
+    if case.file.kind == crate::case::CaseKind::HertzContact {
+        let (dofs, setup_s, solve_s) =
+            crate::verification::contact::hertz::bench_level(case, folder, label)?;
+        return Ok(WorkerReport {
+            label: label.to_string(),
+            dofs,
+            setup_s,
+            assembly_s: 0.0,
+            solve_s,
+            total_s: setup_s + solve_s,
+            peak_rss_mib: peak_rss_mib()?,
+        });
+    }
     let start = Instant::now();
     if !case.levels.iter().any(|l| l.label() == label) {
         return Err(format!("{}: no level {label:?}", case.path.display()));

@@ -212,3 +212,57 @@ fn bench_times_both_codes_side_by_side() {
         assert!(standalone.join(file).is_file(), "{file}");
     }
 }
+
+/// `vv run --bench` on the Hertz case's three coarsest levels: FEniCSx's
+/// Newton solve of the same penalised problem is timed beside ours, level
+/// by level, and the case still agrees with FEniCSx's committed outputs.
+#[test]
+fn the_hertz_contact_is_timed_beside_fenicsx() {
+    if !fenicsx() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("cases/contact/hertz-paraboloid-on-flat.toml"))
+        .unwrap()
+        .replace("divisions = [8, 11, 16, 23]", "divisions = [8, 11, 16]")
+        .replace(
+            "../../reference/",
+            &format!("{}/reference/", root().display()),
+        );
+    let case_file = dir.path().join("hertz.toml");
+    std::fs::write(&case_file, text).unwrap();
+    let out = dir.path().join("run");
+    let r = vv(&[
+        "run",
+        case_file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--bench",
+        "--repetitions",
+        "1",
+    ]);
+    let results = json(&out.join("results.json"));
+    let case = &results["cases"][0];
+    assert!(
+        case["error"].is_null(),
+        "{}\n{case:#}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let bench = &case["bench"];
+    assert!(bench.get("unavailable").is_none(), "{bench:#}");
+    let levels = bench["levels"].as_array().unwrap();
+    let labels: Vec<&str> = levels
+        .iter()
+        .map(|l| l["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(labels, ["8x8x8", "11x11x11", "16x16x16"]);
+    for level in levels {
+        for side in ["ours", "theirs"] {
+            let wall = level[side]["wall_s"].as_f64().unwrap();
+            assert!(wall > 0.0 && wall >= level[side]["total_s"].as_f64().unwrap());
+        }
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("Speed against FEniCSx"), "{report}");
+}

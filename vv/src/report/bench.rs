@@ -59,7 +59,7 @@ pub(super) fn headline(bench: &Bench) -> String {
     });
     let faster = ratios.iter().filter(|&&r| r > 1.0).count();
     format!(
-        "{} / vv, end to end (process wall, median of {}): {}× to {}×; vv faster on {} of {} levels. Both on {}, {}, on the same mesh files and discrete problem (see the agreement), so at equal accuracy.",
+        "{} / vv, end to end (process wall, median of {}): {}× to {}×; vv faster on {} of {} levels. Both on {}, {}, on the same mesh files; the agreement says how closely the two solutions match.",
         bench.code,
         bench.repetitions,
         sig(lo, 3),
@@ -75,7 +75,13 @@ fn row_cells(l: &BenchLevel) -> Vec<String> {
     let mut cells = vec![l.label.clone(), format!("{} / {}", l.dofs, l.external_dofs)];
     for (_, time) in PHASES {
         let (a, b) = (time(&l.ours), time(&l.theirs));
-        cells.extend([sig(a, 3), sig(b, 3), format!("{}×", sig(b / a, 3))]);
+        // A Newton solve interleaves assembly and factorisation: neither
+        // code times its assembly apart, and there is no ratio to show.
+        if a == 0.0 && b == 0.0 {
+            cells.extend(["—".into(), "—".into(), "—".into()]);
+        } else {
+            cells.extend([sig(a, 3), sig(b, 3), format!("{}×", sig(b / a, 3))]);
+        }
     }
     cells.extend([sig(l.ours.peak_rss_mib, 4), sig(l.theirs.peak_rss_mib, 4)]);
     cells

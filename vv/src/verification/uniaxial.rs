@@ -113,7 +113,11 @@ pub(crate) fn reject_foreign_tables(
         ("manufactured", file.manufactured.is_some()),
         ("lame", file.lame.is_some()),
         ("comparison", file.comparison.is_some()),
-        ("external", file.external.is_some()),
+        // Hertz is solved by FEniCSx too (reference/fenicsx/hertz_contact.py).
+        (
+            "external",
+            file.external.is_some() && file.kind != crate::case::CaseKind::HertzContact,
+        ),
         ("vibrating_bar", file.vibrating_bar.is_some()),
     ];
     if let Some((table, _)) = present.iter().find(|(_, p)| *p) {

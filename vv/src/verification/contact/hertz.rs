@@ -84,10 +84,6 @@ pub struct HertzSpec {
     pub penalty_study_divisions: Spanned<usize>,
     /// z* of the approach.
     pub probe_depth: Spanned<String>,
-    /// FEniCSx's solution of the same problem on the same meshes
-    /// (`reference/fenicsx/hertz_contact.py`), as the folder holding its
-    /// `results.json`, relative to the case file.
-    pub fenicsx: Option<Spanned<String>>,
 }
 
 /// A `hertz-contact` case, checked and in SI.
@@ -104,8 +100,6 @@ pub struct Setup {
     pub penalty_study: Vec<f64>,
     pub penalty_study_divisions: usize,
     pub probe_depth: f64,
-    /// The FEniCSx reference folder, resolved.
-    pub fenicsx: Option<std::path::PathBuf>,
 }
 
 /// Hertz's contact of a paraboloid of radius R on a rigid flat.
@@ -219,28 +213,7 @@ pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseEr
             "expected a depth inside the block (below its height)".into(),
         );
     }
-    let fenicsx = match &spec.fenicsx {
-        Some(folder) => {
-            let dir = path
-                .parent()
-                .unwrap_or(Path::new("."))
-                .join(folder.get_ref());
-            if !dir.join("results.json").is_file() {
-                return f.error(
-                    Some(folder.span()),
-                    "fenicsx",
-                    format!(
-                        "expected a folder holding FEniCSx's results.json, found none at {}",
-                        dir.display()
-                    ),
-                );
-            }
-            Some(dir)
-        }
-        None => None,
-    };
     Ok(Setup {
-        fenicsx,
         elastic,
         radius,
         width,
@@ -310,8 +283,13 @@ pub struct Solved {
 
 /// Solves the block with n cells per direction and penalty ε_N.
 pub fn solve(setup: &Setup, n: usize, penalty: f64) -> Result<Solved, String> {
+    solve_mesh(setup, setup.mesh(n), penalty)
+}
+
+/// Solves the block on `mesh` (one of [`Setup::mesh`]'s, or its copy read
+/// back from `vv export`'s MSH file) with penalty ε_N.
+pub fn solve_mesh(setup: &Setup, mesh: TetMesh, penalty: f64) -> Result<Solved, String> {
     let start = Instant::now();
-    let mesh = setup.mesh(n);
     let tag = |name: &str| {
         mesh.resolve_tag(2, &TagRef::Name(name.into()))
             .map_err(|e| e.to_string())
@@ -595,9 +573,10 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
         measured(iterations as f64, "1", None, "analytic"),
     );
     let mut external_plots = Vec::new();
-    if let Some(folder) = &setup.fenicsx {
-        external_plots = compare_with_fenicsx(&setup, folder, &levels, &mut measured_values)
-            .map_err(|e| fail(format!("hertz.fenicsx: {}: {e}", folder.display())))?;
+    if let Some(external) = &case.external {
+        external_plots =
+            compare_with_fenicsx(&setup, &external.outputs, &levels, &mut measured_values)
+                .map_err(|e| fail(format!("external: {}: {e}", external.outputs.display())))?;
     }
     let quantities = case.judge(&measured_values)?;
     let mut artifacts = Vec::new();
@@ -637,6 +616,37 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
             .chain(external_plots)
             .collect(),
     })
+}
+
+/// The labels of the case's levels, `<n>x<n>x<n>`, as `vv export` names
+/// their meshes.
+pub fn level_labels(case: &Case) -> Result<Vec<String>, CaseError> {
+    let setup = setup(&case.path, &case.source, &case.file)?;
+    Ok(setup
+        .divisions
+        .iter()
+        .map(|n| format!("{n}x{n}x{n}"))
+        .collect())
+}
+
+/// `vv bench-worker` for a hertz-contact level: solves the mesh `vv export`
+/// wrote for `label` under `folder`, as FEniCSx's script does, and
+/// reports the dofs and the time from the mesh file to the solution.
+pub fn bench_level(case: &Case, folder: &Path, label: &str) -> Result<(usize, f64, f64), String> {
+    let start = Instant::now();
+    let setup = setup(&case.path, &case.source, &case.file).map_err(|e| e.to_string())?;
+    if !level_labels(case)
+        .map_err(|e| e.to_string())?
+        .iter()
+        .any(|l| l == label)
+    {
+        return Err(format!("{}: no level {label:?}", case.path.display()));
+    }
+    let file = folder.join(crate::export::mesh_file(label));
+    let mesh = tavi_solver::mesh::gmsh::read_msh(&file).map_err(|e| e.to_string())?;
+    let setup_s = start.elapsed().as_secs_f64();
+    let solved = solve_mesh(&setup, mesh, setup.penalty)?;
+    Ok((solved.dofs, setup_s, solved.effort.total_s))
 }
 
 /// The quantities FEniCSx's script reports, as `vv` measures them.
