@@ -19,10 +19,10 @@
 //! Lamé's u_r(r) at that pressure: the hoop strain u_r/r at the inner and
 //! outer walls.
 
-use super::{PENALTY, elastic, measured, newton_effort, own_table, write_contact_vtu};
+use super::{PENALTY, contact_artifact, elastic, measured, newton_effort, own_table};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Artifact, Effort, Level, OrderFit, Plot, PlotSeries, SeriesStyle, Study};
+use crate::results::{Effort, Level, OrderFit, Plot, PlotSeries, SeriesStyle, Study};
 use crate::run::Outcome;
 use crate::units::Dimension;
 use crate::verification::convergence::{least_squares_order, pairwise_orders};
@@ -372,27 +372,14 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
         measured(iterations as f64, "1", None, "analytic"),
     );
     let quantities = case.judge(&m)?;
-    let mut artifacts = Vec::new();
-    if case.file.output.vtu.unwrap_or(true) {
-        let rel = format!(
-            "fields/{}-finest.vtu",
-            crate::report::file_safe(&case.file.name)
-        );
-        write_contact_vtu(
-            &out_dir.join(&rel),
-            &finest.mesh,
-            &finest.displacement,
-            &finest.points,
-        )
-        .map_err(|e| fail(format!("writing {rel}: {e}")))?;
-        artifacts.push(Artifact {
-            kind: "vtu".into(),
-            path: rel,
-            description:
-                "finest level: displacement, contact force, pressure and gap on the inner wall"
-                    .into(),
-        });
-    }
+    let artifacts = contact_artifact(
+        case,
+        out_dir,
+        "finest",
+        (&finest.mesh, &finest.displacement, &finest.points),
+        "finest level: displacement, contact force, pressure and gap on the inner wall",
+    )
+    .map_err(fail)?;
     let wall_area = 2.0 * std::f64::consts::PI * setup.a * setup.length;
     let plots = vec![Plot {
         name: "pressure-path".into(),

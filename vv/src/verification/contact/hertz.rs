@@ -33,10 +33,10 @@
 //! once it is large: the change between successive penalties falls as
 //! 1/ε_N (the penetration is p/ε_N).
 
-use super::{PENALTY, elastic, measured, newton_effort, own_table, write_contact_vtu};
+use super::{PENALTY, contact_artifact, elastic, measured, newton_effort, own_table};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Artifact, Effort, Level, OrderFit, Plot, PlotSeries, SeriesStyle, Study};
+use crate::results::{Effort, Level, OrderFit, Plot, PlotSeries, SeriesStyle, Study};
 use crate::run::Outcome;
 use crate::units::Dimension;
 use crate::verification::convergence::{least_squares_order, pairwise_orders};
@@ -579,27 +579,14 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
                 .map_err(|e| fail(format!("external: {}: {e}", external.outputs.display())))?;
     }
     let quantities = case.judge(&measured_values)?;
-    let mut artifacts = Vec::new();
-    if case.file.output.vtu.unwrap_or(true) {
-        let rel = format!(
-            "fields/{}-finest.vtu",
-            crate::report::file_safe(&case.file.name)
-        );
-        write_contact_vtu(
-            &out_dir.join(&rel),
-            &finest.mesh,
-            &finest.displacement,
-            &finest.points,
-        )
-        .map_err(|e| fail(format!("writing {rel}: {e}")))?;
-        artifacts.push(Artifact {
-            kind: "vtu".into(),
-            path: rel,
-            description:
-                "finest level: displacement, contact force, pressure and gap on the tip surface"
-                    .into(),
-        });
-    }
+    let artifacts = contact_artifact(
+        case,
+        out_dir,
+        "finest",
+        (&finest.mesh, &finest.displacement, &finest.points),
+        "finest level: displacement, contact force, pressure and gap on the tip surface",
+    )
+    .map_err(fail)?;
     Ok(Outcome {
         quantities,
         studies: vec![Study {

@@ -11,8 +11,9 @@ pub mod patch;
 pub mod sliding;
 pub mod sphere_ring;
 
-use crate::case::{CaseError, CaseFile};
+use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
+use crate::results::Artifact;
 use crate::results::NewtonEffort;
 use crate::units::{Dimension, parse_quantity};
 use std::path::Path;
@@ -239,10 +240,36 @@ pub(crate) fn newton_effort(solution: &StaticSolution) -> NewtonEffort {
     }
 }
 
+/// The contact VTU of a case's state, `fields/<case>-<suffix>.vtu` under
+/// the run folder, as the report's artifact; none when the case turns VTU
+/// output off.
+pub(crate) fn contact_artifact(
+    case: &Case,
+    out_dir: &Path,
+    suffix: &str,
+    (mesh, u, points): (&TetMesh, &[f64], &[ContactPoint]),
+    description: impl Into<String>,
+) -> Result<Vec<Artifact>, String> {
+    if !case.file.output.vtu.unwrap_or(true) {
+        return Ok(Vec::new());
+    }
+    let rel = format!(
+        "fields/{}-{suffix}.vtu",
+        crate::report::file_safe(&case.file.name)
+    );
+    write_contact_vtu(&out_dir.join(&rel), mesh, u, points)
+        .map_err(|e| format!("writing {rel}: {e}"))?;
+    Ok(vec![Artifact {
+        kind: "vtu".into(),
+        path: rel,
+        description: description.into(),
+    }])
+}
+
 /// The displacement and the contact fields at the slave nodes: the force
 /// the contact exerts on each (normal plus tangential) [N], the pressure
 /// f_N / A [Pa] and the gap [m] (zero where no contact is active).
-pub(crate) fn write_contact_vtu(
+fn write_contact_vtu(
     path: &Path,
     mesh: &TetMesh,
     u: &[f64],

@@ -31,10 +31,10 @@
 //! (segment-to-segment) discretisation would pass exactly; it is not
 //! implemented.
 
-use super::{PENALTY, elastic, measured, own_table, write_contact_vtu};
+use super::{PENALTY, contact_artifact, elastic, measured, own_table};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Artifact, Plot, PlotSeries, SeriesStyle};
+use crate::results::{Plot, PlotSeries, SeriesStyle};
 use crate::run::Outcome;
 use crate::units::Dimension;
 use serde::Deserialize;
@@ -294,25 +294,15 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
         measured(iterations as f64, "1", None, "analytic"),
     );
     let quantities = case.judge(&m)?;
-    let mut artifacts = Vec::new();
-    if let (Some(last), true) = (&two_pass_last, case.file.output.vtu.unwrap_or(true)) {
-        let rel = format!(
-            "fields/{}-two-pass.vtu",
-            crate::report::file_safe(&case.file.name)
-        );
-        write_contact_vtu(
-            &out_dir.join(&rel),
-            &last.mesh,
-            &last.displacement,
-            &last.points,
-        )
-        .map_err(|e| fail(format!("writing {rel}: {e}")))?;
-        artifacts.push(Artifact {
-            kind: "vtu".into(),
-            path: rel,
-            description: "two passes at the largest penalty: displacement, contact force, pressure and gap on both interface surfaces".into(),
-        });
-    }
+    let last = two_pass_last.expect("two passes were solved");
+    let artifacts = contact_artifact(
+        case,
+        out_dir,
+        "two-pass",
+        (&last.mesh, &last.displacement, &last.points),
+        "two passes at the largest penalty: displacement, contact force, pressure and gap on both interface surfaces",
+    )
+    .map_err(fail)?;
     Ok(Outcome {
         quantities,
         studies: vec![],

@@ -21,10 +21,10 @@
 //!   clamped block concentrates (partial slip, as in Cattaneo–Mindlin), so
 //!   the curve T(s) bends over before it reaches μN.
 
-use super::{PENALTY, elastic, measured, own_table, write_contact_vtu};
+use super::{PENALTY, contact_artifact, elastic, measured, own_table};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Artifact, Plot, PlotSeries, SeriesStyle};
+use crate::results::{Plot, PlotSeries, SeriesStyle};
 use crate::run::Outcome;
 use crate::units::Dimension;
 use nalgebra::{Point3, Vector3};
@@ -383,25 +383,14 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
         ),
     );
     let quantities = case.judge(&m)?;
-    let mut artifacts = Vec::new();
-    if case.file.output.vtu.unwrap_or(true) {
-        let rel = format!(
-            "fields/{}-final.vtu",
-            crate::report::file_safe(&case.file.name)
-        );
-        write_contact_vtu(
-            &out_dir.join(&rel),
-            &dragged.mesh,
-            &dragged.displacement,
-            &dragged.points,
-        )
-        .map_err(|e| fail(format!("writing {rel}: {e}")))?;
-        artifacts.push(Artifact {
-            kind: "vtu".into(),
-            path: rel,
-            description: "the block sliding at the end of the drag: displacement, contact force (normal and friction), pressure and gap on the base".into(),
-        });
-    }
+    let artifacts = contact_artifact(
+        case,
+        out_dir,
+        "final",
+        (&dragged.mesh, &dragged.displacement, &dragged.points),
+        "the block sliding at the end of the drag: displacement, contact force (normal and friction), pressure and gap on the base",
+    )
+    .map_err(fail)?;
     let s_mm: Vec<f64> = steps.iter().map(|s| s.drag * 1e3).collect();
     let n_last = last.normal;
     Ok(Outcome {

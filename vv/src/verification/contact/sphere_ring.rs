@@ -66,10 +66,10 @@
 //!   solution) balances the contact forces reported on the ring, reversed
 //!   onto their host vertices (Newton's third law).
 
-use super::{STIFFNESS, elastic, measured, newton_effort, own_table, write_contact_vtu};
+use super::{STIFFNESS, contact_artifact, elastic, measured, newton_effort, own_table};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Artifact, Effort, Level, Plot, PlotSeries, SeriesStyle, Study};
+use crate::results::{Effort, Level, Plot, PlotSeries, SeriesStyle, Study};
 use crate::run::Outcome;
 use crate::units::Dimension;
 use nalgebra::{Point3, Vector3};
@@ -840,28 +840,17 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
         ),
     ]);
     let quantities = case.judge(&m)?;
-    let mut artifacts = Vec::new();
-    if case.file.output.vtu.unwrap_or(true) {
-        let rel = format!(
-            "fields/{}-standard.vtu",
-            crate::report::file_safe(&case.file.name)
-        );
-        write_contact_vtu(
-            &out_dir.join(&rel),
-            &model.mesh,
-            &standard.displacement,
-            &standard.points,
-        )
-        .map_err(|e| fail(format!("writing {rel}: {e}")))?;
-        artifacts.push(Artifact {
-            kind: "vtu".into(),
-            path: rel,
-            description: format!(
-                "{}, deployed: the tube's displacement, and the ring's vertices and anchors (nodes without cells) with the contact force on the vertices",
-                standard.label()
-            ),
-        });
-    }
+    let artifacts = contact_artifact(
+        case,
+        out_dir,
+        "standard",
+        (&model.mesh, &standard.displacement, &standard.points),
+        format!(
+            "{}, deployed: the tube's displacement, and the ring's vertices and anchors (nodes without cells) with the contact force on the vertices",
+            standard.label()
+        ),
+    )
+    .map_err(fail)?;
     let h = (PI * (setup.b * setup.b - setup.a * setup.a) * setup.length
         / model.mesh.n_tets() as f64)
         .cbrt();
