@@ -550,4 +550,93 @@ mod tests {
             }
         }
     }
+
+    /// A block dropped 1 mm onto a rigid plane (penalty contact, friction
+    /// committed every step) falls, bounces and comes to rest on it: at
+    /// equilibrium the contact carries its whole weight (to the static
+    /// residual, 1e-8) and the base rests at the penetration the penalty
+    /// needs, p/ε_N.
+    #[test]
+    fn a_dropped_block_comes_to_rest_on_a_plane_carrying_its_weight() {
+        use crate::contact::friction::Coulomb;
+        use crate::contact::obstacle::Obstacle;
+        use crate::contact::surface::ContactSurface;
+        use crate::contact::{Contact, Interaction, Penalty};
+        use crate::mesh::TagRef;
+        use nalgebra::{Point3, Vector3};
+        let mesh = cuboid([0.0; 3], [0.1, 0.1, 0.05], [3, 3, 2]);
+        let base = mesh.resolve_tag(2, &TagRef::Name("z0".into())).unwrap();
+        let penalty = 1e11;
+        let contact = Contact::new(vec![Interaction::Obstacle {
+            surface: ContactSurface::from_tag(&mesh, base).unwrap(),
+            obstacle: Obstacle::Plane {
+                point: Point3::new(0.0, 0.0, -1e-3),
+                normal: Vector3::z_axis(),
+            },
+            penalty: Penalty {
+                normal: penalty,
+                tangential: penalty,
+                friction: Coulomb { coefficient: 0.3 },
+            },
+        }]);
+        let law = Material::LinearElastic(LinearElastic::from_young_poisson(1e7, 0.3).unwrap());
+        let solid = Solid::uniform(&mesh, &law, &[], Formulation::Standard)
+            .unwrap()
+            .with_contact(&contact);
+        let density = 1000.0;
+        let dynamics = Dynamics::new(
+            &solid,
+            DofMap::new(mesh.n_nodes()),
+            &[density],
+            Rayleigh {
+                mass: 200.0,
+                stiffness: 0.0,
+            },
+            Integrator::BackwardEuler,
+            NewtonSettings::default(),
+            LinearSolver::Cholesky,
+        )
+        .unwrap();
+        let n = solid.n_dofs();
+        let weight: Vec<f64> = (0..n)
+            .map(|d| {
+                if d % 3 == 2 {
+                    -9.81 * dynamics.mass()[d]
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let total_weight = 9.81 * density * 0.1 * 0.1 * 0.05;
+        let zero = vec![0.0; n];
+        let mut motion = dynamics.start(zero.clone(), zero.clone(), &weight).unwrap();
+        let criterion = EquilibriumCriterion {
+            kinetic: 1e-12,
+            residual: 1e-8,
+        };
+        dynamics
+            .run_to_equilibrium(&mut motion, 1e-3, &zero, &weight, criterion, 5_000)
+            .unwrap();
+        let evaluation = solid
+            .evaluate(&motion.displacement, &motion.states, None)
+            .unwrap();
+        let contact = evaluation.contact.unwrap();
+        approx::assert_relative_eq!(
+            contact.total_normal_force(0),
+            total_weight,
+            max_relative = 1e-7
+        );
+        // The mean penetration carries the mean pressure: Σ A g ε = W.
+        let mean_gap = contact
+            .points
+            .iter()
+            .map(|p| p.gap * p.area.unwrap())
+            .sum::<f64>()
+            / 0.01;
+        approx::assert_relative_eq!(
+            -mean_gap * penalty,
+            total_weight / 0.01,
+            max_relative = 1e-6
+        );
+    }
 }
