@@ -129,12 +129,7 @@ fn measure(
     crate::export::export(case, scratch.path())?;
     let me = std::env::current_exe().map_err(|e| format!("cannot find vv itself: {e}"))?;
     let mut levels = Vec::new();
-    let labels: Vec<String> = match case.file.kind {
-        crate::case::CaseKind::HertzContact => {
-            crate::verification::contact::hertz::level_labels(case).map_err(|e| e.to_string())?
-        }
-        _ => case.levels.iter().map(|l| l.label()).collect(),
-    };
+    let labels = crate::verification::level_labels(case).map_err(|e| e.to_string())?;
     for label in labels {
         let ours = || {
             let mut c = Command::new(&me);

@@ -199,7 +199,7 @@ fn execute(cli: Cli) -> Result<u8, String> {
             for file in files {
                 match case::load(&file, tier) {
                     Ok(c) if c.file.tier <= tier => {
-                        let labels: Vec<String> = c.levels.iter().map(|l| l.label()).collect();
+                        let labels = crate::verification::level_labels(&c).unwrap_or_default();
                         println!(
                             "{:<28} {:<20} {:<8} {}  [{}]",
                             c.file.name,

@@ -16,6 +16,16 @@ use crate::case::{Case, CaseError, CaseKind};
 use crate::results::Level;
 use tavi_solver::mesh::TetMesh;
 
+/// The labels of a case's levels: those of its `[mesh]`, or of the meshes
+/// a kind builds itself (Hertz's graded blocks), as `vv list` shows them
+/// and `vv bench` times them.
+pub fn level_labels(case: &Case) -> Result<Vec<String>, CaseError> {
+    match case.file.kind {
+        CaseKind::HertzContact => contact::hertz::level_labels(case),
+        _ => Ok(case.levels.iter().map(|l| l.label()).collect()),
+    }
+}
+
 /// Solves one level of a linear-elastic case on `mesh` (for `vv
 /// bench-worker`): the level's record and the nodal displacement.
 pub fn solve_case_level(
