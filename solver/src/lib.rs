@@ -10,3 +10,4 @@
 pub mod contact;
 pub mod fem;
 pub mod mesh;
+pub mod sph;
