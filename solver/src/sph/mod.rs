@@ -4,3 +4,4 @@
 
 pub mod eos;
 pub mod kernel;
+pub mod neighbours;
