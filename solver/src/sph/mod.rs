@@ -5,3 +5,4 @@
 pub mod eos;
 pub mod kernel;
 pub mod neighbours;
+pub mod operators;
