@@ -126,15 +126,15 @@ mod tests {
             smoothing_length: h,
         };
         let p = vec![1.0e4; n];
+        let varying: Vec<f64> = (0..n).map(|k| 1e4 * (1.0 + (k as f64).sin())).collect();
         let mut total = [0.0; 3];
-        for i in 0..n {
+        for (i, m) in mass.iter().enumerate() {
             assert!(particles.density_rate(i).abs() < 1e-9);
             let a = particles.pressure_acceleration(i, &p);
             assert!(a.iter().all(|c| c.abs() < 1e-9), "{a:?}");
-            let varying: Vec<f64> = (0..n).map(|k| 1e4 * (1.0 + (k as f64).sin())).collect();
             let b = particles.pressure_acceleration(i, &varying);
             for c in 0..3 {
-                total[c] += mass[i] * b[c];
+                total[c] += m * b[c];
             }
         }
         // Σ_i m_i a_i = 0 for any pressures: pairwise antisymmetry.
