@@ -1,8 +1,10 @@
 //! Smoothed-particle hydrodynamics for blood (the FSI papers, 001 and 003
-//! in the seeds): smoothing kernels and equations of state, the pieces a
-//! weakly compressible SPH step is built from.
+//! in the seeds): smoothing kernels, equations of state, the cell-list
+//! neighbour search, the continuity, pressure and viscous operators, and
+//! the weakly compressible step that advances them.
 
 pub mod eos;
 pub mod kernel;
 pub mod neighbours;
 pub mod operators;
+pub mod wcsph;
