@@ -73,9 +73,11 @@ fn hertz_matches_an_independent_evaluation_of_hertz() {
         assert!((scalar(level, "hertz_peak_pressure") / p0 - 1.0).abs() < 1e-12);
         errors.push((scalar(level, "peak_pressure") / p0 - 1.0).abs());
         h.push(level["h"].as_f64().unwrap());
-        // The contact radius is within 10 % of Hertz's on every mesh.
+        // The contact radius is within 10 % of Hertz's on every mesh
+        // (4.6 %, 6.7 %, 2.2 % observed on 8³, 11³, 16³).
         assert!((scalar(level, "contact_radius") / a - 1.0).abs() < 0.1);
     }
+    // Tip pressure 15.2 %, 11.4 %, 6.9 % off on 8³, 11³, 16³ (first order).
     assert!(errors[2] < errors[0] && errors[2] < 0.08, "{errors:?}");
     let reported = quantity(c, "order.peak_pressure");
     assert!((order(&h, &errors) - reported).abs() < 1e-9, "{reported}");
@@ -113,6 +115,7 @@ fn the_expanding_cylinder_meets_lames_pressure() {
         .map(|l| (scalar(l, "interface_pressure") / p - 1.0).abs())
         .collect();
     let h: Vec<f64> = levels(c).iter().map(|l| l["h"].as_f64().unwrap()).collect();
+    // 3.4 %, 1.5 %, 0.87 % observed on the three meshes (second order).
     assert!(errors[2] < 0.01, "{errors:?}");
     let slope = order(&h, &errors);
     assert!((slope - 2.0).abs() < 0.15, "{slope}");

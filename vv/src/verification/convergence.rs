@@ -120,6 +120,23 @@ pub fn pairwise_orders(h: &[f64], e: &[f64]) -> Result<Vec<f64>, ConvergenceErro
         .collect()
 }
 
+/// The results' record of the observed order of the relative errors `e`
+/// against step or mesh size `h`, with the a-priori `expected` order.
+pub fn order_fit(
+    name: &str,
+    expected: f64,
+    h: &[f64],
+    e: &[f64],
+) -> Result<crate::results::OrderFit, String> {
+    Ok(crate::results::OrderFit {
+        norm: name.into(),
+        unit: "1".into(),
+        expected,
+        least_squares: least_squares_order(h, e).map_err(|e| e.to_string())?,
+        pairwise: pairwise_orders(h, e).map_err(|e| e.to_string())?,
+    })
+}
+
 /// Checks the inputs and returns `(ln h, ln e)`.
 fn log_log(h: &[f64], e: &[f64]) -> Result<(Vec<f64>, Vec<f64>), ConvergenceError> {
     if h.len() != e.len() {

@@ -57,7 +57,7 @@
 //! - Newton's effort per step (a linear problem: the first iteration
 //!   solves it, the second confirms it).
 
-use super::convergence::{least_squares_order, pairwise_orders};
+use super::convergence::order_fit;
 use super::elastic_study::{build_mesh, linear_solver};
 use crate::case::{Case, CaseError, FormulationSpec, LevelSpec};
 use crate::compare::Measured;
@@ -868,17 +868,6 @@ pub fn run(case: &Case, progress: &dyn Fn(&str)) -> Result<Outcome, CaseError> {
         comparisons: vec![],
         external: None,
         plots,
-    })
-}
-
-/// Observed order of `e` against step or mesh size `h`.
-fn order_fit(name: &str, expected: f64, h: &[f64], e: &[f64]) -> Result<OrderFit, String> {
-    Ok(OrderFit {
-        norm: name.into(),
-        unit: "1".into(),
-        expected,
-        least_squares: least_squares_order(h, e).map_err(|e| e.to_string())?,
-        pairwise: pairwise_orders(h, e).map_err(|e| e.to_string())?,
     })
 }
 

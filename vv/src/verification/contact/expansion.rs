@@ -19,13 +19,12 @@
 //! Lamé's u_r(r) at that pressure: the hoop strain u_r/r at the inner and
 //! outer walls.
 
-use super::{PENALTY, contact_artifact, elastic, measured, newton_effort, own_table};
+use super::{PENALTY, contact_artifact, elastic, measured, newton_effort, own_table, record_order};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Effort, Level, OrderFit, Plot, PlotSeries, SeriesStyle, Study};
+use crate::results::{Effort, Level, Plot, PlotSeries, SeriesStyle, Study};
 use crate::run::Outcome;
 use crate::units::Dimension;
-use crate::verification::convergence::{least_squares_order, pairwise_orders};
 use crate::verification::lame::LameCylinder;
 use nalgebra::{Point3, Vector3};
 use serde::Deserialize;
@@ -334,22 +333,7 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
         "outer_hoop_strain",
     ] {
         let e: Vec<f64> = levels.iter().map(|l| l.errors[name]).collect();
-        let fit = OrderFit {
-            norm: name.into(),
-            unit: "1".into(),
-            expected: 2.0,
-            least_squares: least_squares_order(&h, &e).map_err(|e| fail(e.to_string()))?,
-            pairwise: pairwise_orders(&h, &e).map_err(|e| fail(e.to_string()))?,
-        };
-        m.insert(
-            format!("{name}.rel_error.finest"),
-            measured(*e.last().expect("levels"), "1", None, "analytic"),
-        );
-        m.insert(
-            format!("order.{name}"),
-            measured(fit.least_squares, "1", None, "theory"),
-        );
-        orders.push(fit);
+        orders.push(record_order(&mut m, name, 2.0, &h, &e).map_err(fail)?);
     }
     m.insert(
         "interface_pressure".into(),

@@ -33,13 +33,12 @@
 //! once it is large: the change between successive penalties falls as
 //! 1/ε_N (the penetration is p/ε_N).
 
-use super::{PENALTY, contact_artifact, elastic, measured, newton_effort, own_table};
+use super::{PENALTY, contact_artifact, elastic, measured, newton_effort, own_table, record_order};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Effort, Level, OrderFit, Plot, PlotSeries, SeriesStyle, Study};
+use crate::results::{Effort, Level, Plot, PlotSeries, SeriesStyle, Study};
 use crate::run::Outcome;
 use crate::units::Dimension;
-use crate::verification::convergence::{least_squares_order, pairwise_orders};
 use crate::verification::gci::gci_three_grid;
 use nalgebra::{Point3, Unit, Vector3};
 use serde::Deserialize;
@@ -468,22 +467,7 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
     let mut gci = Vec::new();
     for (name, _) in ratios(&setup, &finest) {
         let e: Vec<f64> = levels.iter().map(|l| l.errors[name]).collect();
-        let fit = OrderFit {
-            norm: name.into(),
-            unit: "1".into(),
-            expected: 1.5,
-            least_squares: least_squares_order(&h, &e).map_err(|e| fail(e.to_string()))?,
-            pairwise: pairwise_orders(&h, &e).map_err(|e| fail(e.to_string()))?,
-        };
-        measured_values.insert(
-            format!("{name}.rel_error.finest"),
-            measured(*e.last().expect("levels"), "1", None, "analytic"),
-        );
-        measured_values.insert(
-            format!("order.{name}"),
-            measured(fit.least_squares, "1", None, "theory"),
-        );
-        orders.push(fit);
+        orders.push(record_order(&mut measured_values, name, 1.5, &h, &e).map_err(fail)?);
         // GCI of the ratio to Hertz over the three finest levels.
         let k = levels.len();
         let phi: Vec<f64> = levels

@@ -13,9 +13,10 @@ pub mod sphere_ring;
 
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::Artifact;
 use crate::results::NewtonEffort;
+use crate::results::{Artifact, OrderFit};
 use crate::units::{Dimension, parse_quantity};
+use std::collections::BTreeMap;
 use std::path::Path;
 use tavi_solver::contact::ContactPoint;
 use tavi_solver::fem::linear_elastic::LinearElastic;
@@ -219,6 +220,27 @@ pub(crate) fn elastic(
             ),
         )),
     }
+}
+
+/// The order fit of the relative errors `e` of `name` over the levels
+/// `h`, recorded as `<name>.rel_error.finest` and `order.<name>`.
+pub(crate) fn record_order(
+    m: &mut BTreeMap<String, Measured>,
+    name: &str,
+    expected: f64,
+    h: &[f64],
+    e: &[f64],
+) -> Result<OrderFit, String> {
+    let fit = crate::verification::convergence::order_fit(name, expected, h, e)?;
+    m.insert(
+        format!("{name}.rel_error.finest"),
+        measured(*e.last().expect("levels"), "1", None, "analytic"),
+    );
+    m.insert(
+        format!("order.{name}"),
+        measured(fit.least_squares, "1", None, "theory"),
+    );
+    Ok(fit)
 }
 
 /// Newton's effort over a path.

@@ -129,6 +129,13 @@ pub struct DragStep {
     pub iterations: usize,
 }
 
+impl DragStep {
+    /// T/(μN): 1 on the Coulomb limit.
+    pub fn load_ratio(&self, mu: f64) -> f64 {
+        self.tangential / (mu * self.normal)
+    }
+}
+
 /// The block and its driven top.
 fn block(setup: &Setup) -> (TetMesh, DofMap, Vec<usize>) {
     let mesh = cuboid([0.0; 3], setup.size, setup.divisions);
@@ -313,12 +320,7 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
     );
     m.insert(
         "stick.load_ratio".into(),
-        measured(
-            first.tangential / (mu * first.normal),
-            "1",
-            None,
-            "analytic",
-        ),
+        measured(first.load_ratio(mu), "1", None, "analytic"),
     );
     m.insert(
         "slide.slipping_fraction".into(),
@@ -352,10 +354,7 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
     m.insert(
         "stick.largest_load_ratio".into(),
         measured(
-            below
-                .iter()
-                .map(|s| s.tangential / (mu * s.normal))
-                .fold(0.0, f64::max),
+            below.iter().map(|s| s.load_ratio(mu)).fold(0.0, f64::max),
             "1",
             None,
             "analytic",
@@ -364,10 +363,7 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
     m.insert(
         "load_ratio.max".into(),
         measured(
-            steps
-                .iter()
-                .map(|s| s.tangential / (mu * s.normal))
-                .fold(0.0, f64::max),
+            steps.iter().map(|s| s.load_ratio(mu)).fold(0.0, f64::max),
             "1",
             None,
             "analytic",
@@ -410,10 +406,7 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
                 PlotSeries {
                     label: "FEM, penalty contact with Coulomb friction".into(),
                     x: s_mm.clone(),
-                    y: steps
-                        .iter()
-                        .map(|s| s.tangential / (mu * s.normal))
-                        .collect(),
+                    y: steps.iter().map(|s| s.load_ratio(mu)).collect(),
                     style: SeriesStyle::Points,
                 },
                 PlotSeries {
