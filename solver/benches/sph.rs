@@ -8,6 +8,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use tavi_solver::sph::eos::Eos;
 use tavi_solver::sph::kernel::{Dimension, Kernel};
 use tavi_solver::sph::neighbours::Domain;
+use tavi_solver::sph::walls::Walls;
 use tavi_solver::sph::wcsph::{Fluid, State};
 
 /// A shear wave on n × n particles in the unit square.
@@ -20,9 +21,10 @@ fn shear_wave(n: usize) -> (Fluid, State) {
             exponent: 7.0,
             background: 0.0,
         },
-        reference_density: rho0,
-        sound_speed: 0.1,
         viscosity: 10.0,
+        artificial_viscosity: 0.0,
+        density_diffusion: 0.0,
+        free_surface: false,
         kernel: Kernel::CubicSpline,
         dimension: Dimension::Two,
         smoothing_length: 1.3 * spacing,
@@ -52,6 +54,7 @@ fn shear_wave(n: usize) -> (Fluid, State) {
         density: vec![rho0; n * n],
         mass: vec![rho0 * spacing * spacing; n * n],
         position,
+        walls: Walls::default(),
     };
     (fluid, state)
 }

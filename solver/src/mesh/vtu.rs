@@ -44,6 +44,8 @@ use super::gmsh::{check_volume_arrays, write_atomically};
 
 /// VTK's cell type number for the linear tetrahedron (`VTK_TETRA`).
 const VTK_TETRA: u8 = 10;
+/// The VTK cell type of a single point.
+const VTK_VERTEX: u8 = 1;
 
 /// Name of the cell array that carries the physical tag of each
 /// tetrahedron; reserved, so a caller's field cannot shadow it.
@@ -175,6 +177,56 @@ pub fn write_vtu_with(
         write_array(w, encoding, "types", 1, 1, types)?;
         writeln!(w, "      </Cells>")?;
 
+        writeln!(w, "    </Piece>")?;
+        writeln!(w, "  </UnstructuredGrid>")?;
+        writeln!(w, "</VTKFile>")
+    })
+}
+
+/// Writes particles (an SPH state) to `path` as a `.vtu` of `VTK_VERTEX`
+/// cells, one per point, with `point_data` on them, compressed: ParaView
+/// shows them as points to colour by any field (or as spheres with its
+/// Point Gaussian representation). Fields are checked as by
+/// [`write_vtu_with`], and the file is written to a temporary name and
+/// renamed.
+pub fn write_points_vtu(
+    path: &Path,
+    points: &[[f64; 3]],
+    point_data: &[VtuField],
+) -> io::Result<()> {
+    check_fields("point", point_data, points.len(), "points")?;
+    let encoding = VtuEncoding::Compressed;
+    let n = points.len();
+    write_atomically(path, &path.with_extension("vtu.tmp"), |w| {
+        writeln!(w, r#"<?xml version="1.0"?>"#)?;
+        writeln!(
+            w,
+            r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64" compressor="vtkZLibDataCompressor">"#
+        )?;
+        writeln!(w, "  <UnstructuredGrid>")?;
+        writeln!(w, r#"    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#)?;
+        writeln!(w, "      <PointData>")?;
+        for f in point_data {
+            let values = f.values.iter().copied();
+            write_array(w, encoding, f.name, f.components, f.components, values)?;
+        }
+        writeln!(w, "      </PointData>")?;
+        writeln!(w, "      <Points>")?;
+        let coordinates = (0..3 * n).map(|k| points[k / 3][k % 3]);
+        write_array(w, encoding, "Points", 3, 3, coordinates)?;
+        writeln!(w, "      </Points>")?;
+        writeln!(w, "      <Cells>")?;
+        write_array(w, encoding, "connectivity", 1, 1, (0..n).map(|i| i as i64))?;
+        write_array(w, encoding, "offsets", 1, 1, (1..=n).map(|i| i as i64))?;
+        write_array(
+            w,
+            encoding,
+            "types",
+            1,
+            1,
+            std::iter::repeat_n(VTK_VERTEX, n),
+        )?;
+        writeln!(w, "      </Cells>")?;
         writeln!(w, "    </Piece>")?;
         writeln!(w, "  </UnstructuredGrid>")?;
         writeln!(w, "</VTKFile>")

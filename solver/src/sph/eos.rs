@@ -60,6 +60,47 @@ impl Eos {
         }
     }
 
+    /// ρ0 [kg/m³].
+    pub fn reference_density(&self) -> f64 {
+        match *self {
+            Eos::Tait { density, .. } | Eos::UsUp { density, .. } => density,
+        }
+    }
+
+    /// The density at which the law gives pressure `p` at zero internal
+    /// energy [kg/m³]: what a wall particle takes from the pressure
+    /// extrapolated to it (Adami et al. 2012, eq. 28). Tait inverts in
+    /// closed form, ρ = ρ0 [(p − p_b)/B + 1]^(1/γ), clamped at ρ0/2 below
+    /// the pressure of that expansion (the law's cavitation-free range);
+    /// the Hugoniot by Newton's method on p(ρ), monotone for
+    /// 0 ≤ s η < 1, from ρ0.
+    pub fn density(&self, p: f64) -> f64 {
+        match *self {
+            Eos::Tait {
+                density,
+                sound_speed,
+                exponent,
+                background,
+            } => {
+                let b = density * sound_speed * sound_speed / exponent;
+                let ratio = ((p - background) / b + 1.0).max(0.5f64.powf(exponent));
+                density * ratio.powf(1.0 / exponent)
+            }
+            Eos::UsUp { density, .. } => {
+                let mut rho = density;
+                for _ in 0..50 {
+                    let c = self.sound_speed(rho);
+                    let step = (self.pressure(rho, 0.0) - p) / (c * c);
+                    rho = (rho - step).max(0.5 * density);
+                    if step.abs() <= 1e-14 * density {
+                        break;
+                    }
+                }
+                rho
+            }
+        }
+    }
+
     /// c(ρ) = √(∂p/∂ρ) at fixed energy [m/s].
     pub fn sound_speed(&self, rho: f64) -> f64 {
         match *self {
@@ -142,6 +183,18 @@ mod tests {
                 let e = 1e-6 * 1060.0;
                 let dp = (law.pressure(rho + e, 0.0) - law.pressure(rho - e, 0.0)) / (2.0 * e);
                 assert_relative_eq!(law.sound_speed(rho).powi(2), dp, max_relative = 1e-7);
+            }
+        }
+    }
+
+    /// `density` inverts `pressure` at zero energy, to rounding, across
+    /// ±5 % compression for each law.
+    #[test]
+    fn the_density_inverts_the_pressure() {
+        for law in laws() {
+            for rho in [1010.0, 1060.0, 1110.0] {
+                let p = law.pressure(rho, 0.0);
+                assert_relative_eq!(law.density(p), rho, max_relative = 1e-12);
             }
         }
     }

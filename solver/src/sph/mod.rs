@@ -1,10 +1,13 @@
 //! Smoothed-particle hydrodynamics for blood (the FSI papers, 001 and 003
 //! in the seeds): smoothing kernels, equations of state, the cell-list
-//! neighbour search, the continuity, pressure and viscous operators, and
-//! the weakly compressible step that advances them.
+//! neighbour search, the continuity, pressure and viscous operators, no-slip
+//! walls of dummy particles, and the weakly compressible step that
+//! advances them, and probes that read the flow at points.
 
 pub mod eos;
 pub mod kernel;
 pub mod neighbours;
 pub mod operators;
+pub mod probes;
+pub mod walls;
 pub mod wcsph;

@@ -1,23 +1,48 @@
 //! The SPH operators of weakly compressible flow (Monaghan 1992, 2005;
 //! Morris, Fox & Zhu 1997, J. Comput. Phys. 136:214), on particles i with
 //! mass m, density ρ, pressure p, velocity v and their neighbour lists,
-//! with ∇_i W_ij = (dW/dr)(r_ij) x_ij / r_ij, x_ij = x_i − x_j:
-//! - continuity: dρ_i/dt = Σ_j m_j (v_i − v_j)·∇_i W_ij;
+//! with ∇_i W_ij = (dW/dr)(r_ij) x_ij / r_ij, x_ij = x_i − x_j, v_ij =
+//! v_i − v_j and η² = 0.01 h²:
+//! - continuity: dρ_i/dt = Σ_j m_j v_ij·∇_i W_ij;
 //! - pressure: dv_i/dt = −Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇_i W_ij, which
 //!   conserves momentum pairwise;
 //! - laminar viscosity (Morris et al. 1997, eq. 8):
-//!   dv_i/dt = Σ_j m_j (μ_i + μ_j)/(ρ_i ρ_j) · (x_ij·∇_i W_ij)/(r_ij² + 0.01 h²) · v_ij,
+//!   dv_i/dt = Σ_j m_j (μ_i + μ_j)/(ρ_i ρ_j) · (x_ij·∇_i W_ij)/(r_ij² + η²) · v_ij,
 //!   a second-derivative estimate from first derivatives of the kernel,
-//!   which approximates (1/ρ) ∇·(μ ∇v) for smooth μ.
+//!   which approximates (1/ρ) ∇·(μ ∇v) for smooth μ;
+//! - bulk (artificial) viscosity (Monaghan 1992, eq. 4.1): for approaching
+//!   pairs, v_ij·x_ij < 0, dv_i/dt = −Σ_j m_j Π_ij ∇_i W_ij with
+//!   Π_ij = −α c0 h (v_ij·x_ij)/(r_ij² + η²) / ρ̄_ij, ρ̄_ij = (ρ_i + ρ_j)/2,
+//!   a shock-capturing pressure that also damps the particle noise of
+//!   violent free-surface flows; α is its coefficient;
+//! - density diffusion (Molteni & Colagrossi 2009, Comput. Phys. Commun.
+//!   180:861): dρ_i/dt gains δ h c0 · 2 Σ_j (m_j/ρ_j) (ρ_i − ρ_j)
+//!   (x_ij·∇_i W_ij)/(r_ij² + η²), a Laplacian of ρ of the same form as
+//!   Morris's, which smooths the pressure noise of the continuity equation.
+//!   It acts between fluid particles only: across a wall the extrapolated
+//!   density carries the hydrostatic jump, which it must not diffuse.
+//!
+//! The momentum terms come from one pass over a particle's neighbours and
+//! the density terms from another, so that a step can take the density
+//! rate at the new velocities (`wcsph`).
 
 use super::kernel::{Dimension, Kernel};
 use super::neighbours::Neighbour;
 
-/// What the operators need of the particles.
+/// What the operators need of the particles: fluid particles first, then
+/// wall particles, whose pressure and density are extrapolated from the
+/// fluid and whose velocity in the laminar term is the no-slip one
+/// (`walls`).
 pub struct Particles<'a> {
     pub mass: &'a [f64],
     pub density: &'a [f64],
+    pub pressure: &'a [f64],
     pub velocity: &'a [[f64; 3]],
+    /// The velocity the laminar viscosity sees: a fluid particle's own, a
+    /// wall particle's mirrored one.
+    pub viscous_velocity: &'a [[f64; 3]],
+    /// Particles below this index are fluid.
+    pub fluid: usize,
     pub neighbours: &'a [Vec<Neighbour>],
     pub kernel: Kernel,
     pub dimension: Dimension,
@@ -25,62 +50,71 @@ pub struct Particles<'a> {
     pub smoothing_length: f64,
 }
 
+/// The coefficients of the terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Terms {
+    /// μ [Pa s].
+    pub viscosity: f64,
+    /// Monaghan's α (dimensionless; 0 turns the term off).
+    pub artificial_viscosity: f64,
+    /// δ of the density diffusion (dimensionless; 0 turns it off).
+    pub density_diffusion: f64,
+    /// c0 [m/s], the speed in both.
+    pub sound_speed: f64,
+}
+
 impl Particles<'_> {
-    /// ∇_i W_ij for one neighbour.
-    fn gradient(&self, n: &Neighbour) -> [f64; 3] {
-        let dw = self
-            .kernel
-            .gradient(self.dimension, n.distance, self.smoothing_length);
-        n.separation.map(|s| dw * s / n.distance)
+    /// ∇_i W_ij and x_ij·∇_i W_ij / (r_ij² + η²) for one neighbour.
+    fn gradient(&self, n: &Neighbour) -> ([f64; 3], f64) {
+        let h = self.smoothing_length;
+        let dw = self.kernel.gradient(self.dimension, n.distance, h) / n.distance;
+        let r2 = n.distance * n.distance;
+        (n.separation.map(|s| dw * s), dw * r2 / (r2 + 0.01 * h * h))
     }
 
-    /// dρ_i/dt of the continuity equation.
-    pub fn density_rate(&self, i: usize) -> f64 {
-        self.neighbours[i]
-            .iter()
-            .map(|n| {
-                let g = self.gradient(n);
-                let v = &self.velocity;
-                self.mass[n.index]
-                    * (0..3)
-                        .map(|a| (v[i][a] - v[n.index][a]) * g[a])
-                        .sum::<f64>()
-            })
-            .sum()
-    }
-
-    /// The pressure acceleration of particle i, for pressures `p`.
-    pub fn pressure_acceleration(&self, i: usize, p: &[f64]) -> [f64; 3] {
+    /// dv_i/dt from pressure, laminar and bulk viscosity (body force
+    /// excluded) [m/s²].
+    pub fn momentum(&self, i: usize, terms: &Terms) -> [f64; 3] {
+        let h = self.smoothing_length;
+        let (m, rho, p) = (self.mass, self.density, self.pressure);
+        let (v, vv) = (self.velocity, self.viscous_velocity);
         let mut acc = [0.0; 3];
-        let rho = self.density;
         for n in &self.neighbours[i] {
             let j = n.index;
-            let g = self.gradient(n);
-            let c = -self.mass[j] * (p[i] / (rho[i] * rho[i]) + p[j] / (rho[j] * rho[j]));
+            let (g, laplacian) = self.gradient(n);
+            let mut scalar = -m[j] * (p[i] / (rho[i] * rho[i]) + p[j] / (rho[j] * rho[j]));
+            if terms.artificial_viscosity > 0.0 {
+                let approach: f64 = (0..3).map(|a| (v[i][a] - v[j][a]) * n.separation[a]).sum();
+                if approach < 0.0 {
+                    let r2 = n.distance * n.distance + 0.01 * h * h;
+                    let pi_ij = -terms.artificial_viscosity * terms.sound_speed * h * approach
+                        / r2
+                        / (0.5 * (rho[i] + rho[j]));
+                    scalar -= m[j] * pi_ij;
+                }
+            }
+            let laminar = m[j] * 2.0 * terms.viscosity / (rho[i] * rho[j]) * laplacian;
             for a in 0..3 {
-                acc[a] += c * g[a];
+                acc[a] += scalar * g[a] + laminar * (v[i][a] - vv[j][a]);
             }
         }
         acc
     }
 
-    /// Morris's laminar viscous acceleration of particle i, for dynamic
-    /// viscosities `mu` [Pa s].
-    pub fn viscous_acceleration(&self, i: usize, mu: &[f64]) -> [f64; 3] {
-        let mut acc = [0.0; 3];
-        let (rho, v) = (self.density, self.velocity);
-        let eta2 = 0.01 * self.smoothing_length * self.smoothing_length;
+    /// dρ_i/dt from continuity and density diffusion [kg/(m³ s)].
+    pub fn density_rate(&self, i: usize, terms: &Terms) -> f64 {
+        let (m, rho, v) = (self.mass, self.density, self.velocity);
+        let diffusion = terms.density_diffusion * self.smoothing_length * terms.sound_speed * 2.0;
+        let mut rate = 0.0;
         for n in &self.neighbours[i] {
             let j = n.index;
-            let g = self.gradient(n);
-            let xg: f64 = (0..3).map(|a| n.separation[a] * g[a]).sum();
-            let c = self.mass[j] * (mu[i] + mu[j]) / (rho[i] * rho[j]) * xg
-                / (n.distance * n.distance + eta2);
-            for a in 0..3 {
-                acc[a] += c * (v[i][a] - v[j][a]);
+            let (g, laplacian) = self.gradient(n);
+            rate += m[j] * (0..3).map(|a| (v[i][a] - v[j][a]) * g[a]).sum::<f64>();
+            if diffusion > 0.0 && j < self.fluid {
+                rate += diffusion * m[j] / rho[j] * (rho[i] - rho[j]) * laplacian;
             }
         }
-        acc
+        rate
     }
 }
 
@@ -104,9 +138,9 @@ mod tests {
         (x, domain)
     }
 
-    /// Uniform pressure pushes nothing, a rigid translation compresses
-    /// nothing, and pairwise forces conserve momentum: on a periodic
-    /// lattice each is zero to rounding.
+    /// Uniform pressure pushes nothing, a rigid translation compresses,
+    /// shears and diffuses nothing, and pairwise forces conserve momentum:
+    /// on a periodic lattice each is zero to rounding.
     #[test]
     fn uniform_states_are_at_rest() {
         let (x, domain) = lattice(16, 1.0);
@@ -116,23 +150,32 @@ mod tests {
         let mass = vec![1000.0 / (16.0 * 16.0); n];
         let density = vec![1000.0; n];
         let translating = vec![[0.3, -0.2, 0.0]; n];
-        let particles = Particles {
+        let p = vec![1.0e4; n];
+        let varying: Vec<f64> = (0..n).map(|k| 1e4 * (1.0 + (k as f64).sin())).collect();
+        let terms = Terms {
+            viscosity: 1e-3,
+            artificial_viscosity: 0.1,
+            density_diffusion: 0.1,
+            sound_speed: 1.0,
+        };
+        let particles = |pressure| Particles {
             mass: &mass,
             density: &density,
+            pressure,
             velocity: &translating,
+            viscous_velocity: &translating,
+            fluid: n,
             neighbours: &lists,
             kernel: Kernel::CubicSpline,
             dimension: Dimension::Two,
             smoothing_length: h,
         };
-        let p = vec![1.0e4; n];
-        let varying: Vec<f64> = (0..n).map(|k| 1e4 * (1.0 + (k as f64).sin())).collect();
         let mut total = [0.0; 3];
         for (i, m) in mass.iter().enumerate() {
-            assert!(particles.density_rate(i).abs() < 1e-9);
-            let a = particles.pressure_acceleration(i, &p);
+            assert!(particles(&p).density_rate(i, &terms).abs() < 1e-9);
+            let a = particles(&p).momentum(i, &terms);
             assert!(a.iter().all(|c| c.abs() < 1e-9), "{a:?}");
-            let b = particles.pressure_acceleration(i, &varying);
+            let b = particles(&varying).momentum(i, &terms);
             for c in 0..3 {
                 total[c] += m * b[c];
             }
@@ -162,20 +205,29 @@ mod tests {
             let density = vec![rho0; count];
             let k = 2.0 * PI / length;
             let velocity: Vec<[f64; 3]> = x.iter().map(|p| [(k * p[1]).sin(), 0.0, 0.0]).collect();
-            let mu = vec![nu * rho0; count];
+            let pressure = vec![0.0; count];
             let particles = Particles {
                 mass: &mass,
                 density: &density,
+                pressure: &pressure,
                 velocity: &velocity,
+                viscous_velocity: &velocity,
+                fluid: count,
                 neighbours: &lists,
                 kernel: Kernel::CubicSpline,
                 dimension: Dimension::Two,
                 smoothing_length: h,
             };
+            let terms = Terms {
+                viscosity: nu * rho0,
+                artificial_viscosity: 0.0,
+                density_diffusion: 0.0,
+                sound_speed: 1.0,
+            };
             let amplitude = nu * k * k;
             let error = (0..count)
                 .map(|i| {
-                    let a = particles.viscous_acceleration(i, &mu);
+                    let a = particles.momentum(i, &terms);
                     (a[0] + amplitude * (k * x[i][1]).sin()).abs() / amplitude
                 })
                 .fold(0.0, f64::max);

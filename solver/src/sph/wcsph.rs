@@ -1,43 +1,56 @@
-//! Weakly compressible SPH (Monaghan 1994; Morris et al. 1997): particles
-//! carrying mass, density and velocity, the density from the continuity
-//! equation, the pressure from an equation of state, and accelerations
-//! from the pressure, Morris's laminar viscosity and a body force,
-//! advanced by the symplectic Euler scheme
+//! Weakly compressible SPH (Monaghan 1994; Morris et al. 1997): fluid
+//! particles carrying mass, density and velocity, the density from the
+//! continuity equation, the pressure from an equation of state, and
+//! accelerations from the pressure, Morris's laminar viscosity, Monaghan's
+//! bulk viscosity and a body force, bounded by periodic axes and by wall
+//! particles (`walls`), and advanced by the symplectic Euler scheme
 //!   v^{n+1} = v^n + Δt a(x^n, v^n, ρ^n),  x^{n+1} = x^n + Δt v^{n+1},
-//!   ρ^{n+1} = ρ^n + Δt (dρ/dt)(x^n, v^n),
-//! with the time step limited by the CFL condition Δt ≤ 0.25 h/(c + |v|),
+//!   ρ^{n+1} = ρ^n + Δt (dρ/dt)(x^n, v^{n+1}),
+//! with the time step limited by the CFL condition Δt ≤ 0.25 h/(c0 + |v|),
 //! the viscous condition Δt ≤ 0.125 h²/ν and the force condition
-//! Δt ≤ 0.25 √(h/|a|) (Morris et al. 1997, eqs. 17–19).
+//! Δt ≤ 0.25 √(h/|a|) (Morris et al. 1997, eqs. 17–19). Wall particles move
+//! with their prescribed velocities.
 //!
-//! A step whose state is not finite, or whose density leaves [ρ0/2, 2ρ0]
-//! (the weakly compressible assumption broken: the time step or the sound
-//! speed is wrong), stops with an error naming the particle and the step.
+//! A step whose state is not finite, whose density leaves [ρ0/2, 2ρ0] (the
+//! weakly compressible assumption broken: the time step or the sound speed
+//! is wrong), or which carries a fluid particle out of the domain across a
+//! non-periodic axis (through a wall) stops with an error naming the
+//! particle and the step.
 
 use super::eos::Eos;
 use super::kernel::{Dimension, Kernel};
-use super::neighbours::{Domain, neighbours};
-use super::operators::Particles;
+use super::neighbours::{Domain, Neighbour, neighbours};
+use super::operators::{Particles, Terms};
+use super::walls::{FluidField, WallState, Walls};
+use rayon::prelude::*;
 use thiserror::Error;
 
 /// The fluid and the setting it flows in.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fluid {
+    /// The law, which also gives ρ0 and c0.
     pub eos: Eos,
-    /// ρ0 [kg/m³] and c0 [m/s], for the checks and the time step.
-    pub reference_density: f64,
-    pub sound_speed: f64,
     /// μ [Pa s].
     pub viscosity: f64,
+    /// Monaghan's α and the density diffusion's δ (0: off).
+    pub artificial_viscosity: f64,
+    pub density_diffusion: f64,
     pub kernel: Kernel,
     pub dimension: Dimension,
     /// h [m].
     pub smoothing_length: f64,
+    /// A liquid with a free surface holds no tension: pressures below the
+    /// background p(ρ0) are cut to it, which keeps the surface's particles
+    /// from the tensile instability (Swegle et al. 1995) that otherwise
+    /// clumps and ejects them where the truncated kernel rarefies them.
+    pub free_surface: bool,
+    /// Periodic axes wrap; fluid leaving a non-periodic axis is lost.
     pub domain: Domain,
     /// g [m/s²].
     pub body_force: [f64; 3],
 }
 
-/// The particles' state.
+/// The particles' state: fluid, and the walls that bound it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
     pub time: f64,
@@ -45,6 +58,51 @@ pub struct State {
     pub velocity: Vec<[f64; 3]>,
     pub density: Vec<f64>,
     pub mass: Vec<f64>,
+    pub walls: Walls,
+}
+
+/// The fluid's rates at a state, with the pressures they came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evaluation {
+    /// dv/dt of each fluid particle, body force included [m/s²].
+    pub acceleration: Vec<[f64; 3]>,
+    /// dρ/dt [kg/(m³ s)].
+    pub density_rate: Vec<f64>,
+    /// p of each fluid particle [Pa].
+    pub pressure: Vec<f64>,
+    /// What the fluid imposes on each wall particle.
+    pub walls: Vec<WallState>,
+}
+
+/// The fluid and wall particles as the operators read them.
+struct Assembly {
+    mass: Vec<f64>,
+    density: Vec<f64>,
+    all_pressure: Vec<f64>,
+    velocity: Vec<[f64; 3]>,
+    viscous_velocity: Vec<[f64; 3]>,
+    fluid: usize,
+    lists: Vec<Vec<Neighbour>>,
+    /// The fluid's pressures and the walls' states.
+    pressure: Vec<f64>,
+    walls: Vec<WallState>,
+}
+
+impl Assembly {
+    fn particles(&self, fluid: &Fluid) -> Particles<'_> {
+        Particles {
+            mass: &self.mass,
+            density: &self.density,
+            pressure: &self.all_pressure,
+            velocity: &self.velocity,
+            viscous_velocity: &self.viscous_velocity,
+            fluid: self.fluid,
+            neighbours: &self.lists,
+            kernel: fluid.kernel,
+            dimension: fluid.dimension,
+            smoothing_length: fluid.smoothing_length,
+        }
+    }
 }
 
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -64,23 +122,31 @@ pub enum SphError {
         particle: usize,
         density: f64,
     },
+    #[error(
+        "step {step}: particle {particle} left the domain at ({:.4e}, {:.4e}, {:.4e}) m across axis {axis}: it passed through a wall (too few wall layers, or a time step too large)", position[0], position[1], position[2]
+    )]
+    Lost {
+        step: usize,
+        particle: usize,
+        axis: usize,
+        position: [f64; 3],
+    },
 }
 
 impl Fluid {
+    /// c0 [m/s].
+    pub fn sound_speed(&self) -> f64 {
+        self.eos.sound_speed(self.eos.reference_density())
+    }
+
     /// The largest stable time step for `state` [s].
     pub fn time_step(&self, state: &State, accelerations: &[[f64; 3]]) -> f64 {
         let h = self.smoothing_length;
-        let speed = state
-            .velocity
-            .iter()
-            .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
-            .fold(0.0, f64::max);
-        let acceleration = accelerations
-            .iter()
-            .map(|a| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt())
-            .fold(0.0, f64::max);
-        let nu = self.viscosity / self.reference_density;
-        let mut dt = 0.25 * h / (self.sound_speed + speed);
+        let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let speed = state.velocity.iter().map(norm).fold(0.0, f64::max);
+        let acceleration = accelerations.iter().map(norm).fold(0.0, f64::max);
+        let nu = self.viscosity / self.eos.reference_density();
+        let mut dt = 0.25 * h / (self.sound_speed() + speed);
         if nu > 0.0 {
             dt = dt.min(0.125 * h * h / nu);
         }
@@ -90,56 +156,143 @@ impl Fluid {
         dt
     }
 
-    /// The accelerations and density rates at `state`.
-    pub fn rates(&self, state: &State) -> (Vec<[f64; 3]>, Vec<f64>) {
+    /// Everything the operators read at `state`: one neighbour search over
+    /// fluid and wall particles, the pressures, and the walls' states
+    /// from the fluid around them.
+    fn assemble(&self, state: &State) -> Assembly {
+        let fluid = state.mass.len();
+        let mut position = state.position.clone();
+        position.extend_from_slice(&state.walls.position);
         let lists = neighbours(
-            &state.position,
+            &position,
             &self.domain,
             Kernel::SUPPORT * self.smoothing_length,
         );
-        let particles = Particles {
-            mass: &state.mass,
-            density: &state.density,
-            velocity: &state.velocity,
-            neighbours: &lists,
-            kernel: self.kernel,
-            dimension: self.dimension,
-            smoothing_length: self.smoothing_length,
+        let floor = if self.free_surface {
+            self.eos.pressure(self.eos.reference_density(), 0.0)
+        } else {
+            f64::NEG_INFINITY
         };
         let pressure: Vec<f64> = state
             .density
             .iter()
-            .map(|&r| self.eos.pressure(r, 0.0))
+            .map(|&r| self.eos.pressure(r, 0.0).max(floor))
             .collect();
-        let mu = vec![self.viscosity; state.mass.len()];
-        let acceleration = (0..state.mass.len())
+        let field = FluidField {
+            pressure: &pressure,
+            density: &state.density,
+            velocity: &state.velocity,
+            eos: &self.eos,
+            kernel: self.kernel,
+            dimension: self.dimension,
+            smoothing_length: self.smoothing_length,
+            body_force: self.body_force,
+        };
+        let walls: Vec<WallState> = (0..state.walls.len())
+            .into_par_iter()
+            .map(|w| field.wall_state(state.walls.velocity[w], &lists[fluid + w]))
+            .collect();
+        let chain = |own: &[f64], wall: fn(&WallState) -> f64| -> Vec<f64> {
+            own.iter().copied().chain(walls.iter().map(wall)).collect()
+        };
+        let mut velocity = state.velocity.clone();
+        velocity.extend_from_slice(&state.walls.velocity);
+        let mut viscous_velocity = state.velocity.clone();
+        viscous_velocity.extend(walls.iter().map(|w| w.viscous_velocity));
+        Assembly {
+            mass: state
+                .mass
+                .iter()
+                .chain(&state.walls.mass)
+                .copied()
+                .collect(),
+            density: chain(&state.density, |w| w.density),
+            all_pressure: chain(&pressure, |w| w.pressure),
+            velocity,
+            viscous_velocity,
+            fluid,
+            lists,
+            pressure,
+            walls,
+        }
+    }
+
+    fn terms(&self) -> Terms {
+        Terms {
+            viscosity: self.viscosity,
+            artificial_viscosity: self.artificial_viscosity,
+            density_diffusion: self.density_diffusion,
+            sound_speed: self.sound_speed(),
+        }
+    }
+
+    /// dv/dt of every fluid particle, body force included, in parallel.
+    fn accelerations(&self, a: &Assembly) -> Vec<[f64; 3]> {
+        let (particles, terms) = (a.particles(self), self.terms());
+        (0..a.fluid)
+            .into_par_iter()
             .map(|i| {
-                let p = particles.pressure_acceleration(i, &pressure);
-                let v = particles.viscous_acceleration(i, &mu);
-                std::array::from_fn(|a| p[a] + v[a] + self.body_force[a])
+                let m = particles.momentum(i, &terms);
+                std::array::from_fn(|c| m[c] + self.body_force[c])
             })
-            .collect();
-        let rate = (0..state.mass.len())
-            .map(|i| particles.density_rate(i))
-            .collect();
-        (acceleration, rate)
+            .collect()
+    }
+
+    /// dρ/dt of every fluid particle, in parallel.
+    fn density_rates(&self, a: &Assembly) -> Vec<f64> {
+        let (particles, terms) = (a.particles(self), self.terms());
+        (0..a.fluid)
+            .into_par_iter()
+            .map(|i| particles.density_rate(i, &terms))
+            .collect()
+    }
+
+    /// The accelerations and density rates at `state`, with the pressures
+    /// they came from.
+    pub fn evaluate(&self, state: &State) -> Evaluation {
+        let a = self.assemble(state);
+        Evaluation {
+            acceleration: self.accelerations(&a),
+            density_rate: self.density_rates(&a),
+            pressure: a.pressure,
+            walls: a.walls,
+        }
+    }
+
+    /// Wraps `x` into the domain along its periodic axes.
+    fn wrap(&self, x: &mut [f64; 3]) {
+        for (a, c) in x.iter_mut().enumerate() {
+            if self.domain.periodic[a] {
+                let (o, l) = (self.domain.origin[a], self.domain.lengths[a]);
+                *c = o + (*c - o).rem_euclid(l);
+            }
+        }
     }
 
     /// Advances `state` by one step of at most `max_dt`; returns the step
     /// taken [s]. `step` numbers it in errors.
     pub fn step(&self, step: usize, state: &mut State, max_dt: f64) -> Result<f64, SphError> {
-        let (acceleration, rate) = self.rates(state);
+        let mut assembly = self.assemble(state);
+        let acceleration = self.accelerations(&assembly);
         let dt = self.time_step(state, &acceleration).min(max_dt);
-        for i in 0..state.mass.len() {
-            for (a, acc) in acceleration[i].iter().enumerate() {
-                state.velocity[i][a] += dt * acc;
-                state.position[i][a] += dt * state.velocity[i][a];
-                if self.domain.periodic[a] {
-                    let (o, l) = (self.domain.origin[a], self.domain.lengths[a]);
-                    state.position[i][a] = o + (state.position[i][a] - o).rem_euclid(l);
-                }
+        for (i, acc) in acceleration.iter().enumerate() {
+            for (v, a) in state.velocity[i].iter_mut().zip(acc) {
+                *v += dt * a;
             }
-            state.density[i] += dt * rate[i];
+            assembly.velocity[i] = state.velocity[i];
+        }
+        // The density at the new velocities: continuity then pairs with the
+        // momentum equation as position does, and the step stays symplectic
+        // for the acoustic waves (explicit Euler on (ρ, v) would amplify them
+        // by 1 + (c k Δt)²/2 each step).
+        let density_rate = self.density_rates(&assembly);
+        let rho0 = self.eos.reference_density();
+        for (i, rate) in density_rate.iter().enumerate() {
+            for a in 0..3 {
+                state.position[i][a] += dt * state.velocity[i][a];
+            }
+            self.wrap(&mut state.position[i]);
+            state.density[i] += dt * rate;
             let fail = |what| SphError::NonFinite {
                 step,
                 particle: i,
@@ -155,14 +308,31 @@ impl Fluid {
             if !state.density[i].is_finite() {
                 return Err(fail("density"));
             }
-            let ratio = state.density[i] / self.reference_density;
-            if !(0.5..=2.0).contains(&ratio) {
+            if !(0.5..=2.0).contains(&(state.density[i] / rho0)) {
                 return Err(SphError::Density {
                     step,
                     particle: i,
                     density: state.density[i],
                 });
             }
+            let (o, l) = (self.domain.origin, self.domain.lengths);
+            let x = state.position[i];
+            if let Some(axis) =
+                (0..3).find(|&a| !self.domain.periodic[a] && !(o[a]..=o[a] + l[a]).contains(&x[a]))
+            {
+                return Err(SphError::Lost {
+                    step,
+                    particle: i,
+                    axis,
+                    position: x,
+                });
+            }
+        }
+        for w in 0..state.walls.len() {
+            for a in 0..3 {
+                state.walls.position[w][a] += dt * state.walls.velocity[w][a];
+            }
+            self.wrap(&mut state.walls.position[w]);
         }
         state.time += dt;
         Ok(dt)
@@ -193,9 +363,10 @@ mod tests {
                 exponent: 7.0,
                 background: 0.0,
             },
-            reference_density: rho0,
-            sound_speed: c0,
             viscosity: nu * rho0,
+            artificial_viscosity: 0.0,
+            density_diffusion: 0.0,
+            free_surface: false,
             kernel: Kernel::CubicSpline,
             dimension: Dimension::Two,
             smoothing_length: 1.3 * spacing,
@@ -226,6 +397,7 @@ mod tests {
             density: vec![rho0; n * n],
             mass: vec![rho0 * spacing * spacing; n * n],
             position,
+            walls: Walls::default(),
         };
         let energy = |s: &State| -> f64 {
             s.velocity
@@ -261,9 +433,10 @@ mod tests {
                 exponent: 7.0,
                 background: 0.0,
             },
-            reference_density: 1000.0,
-            sound_speed: 1.0,
             viscosity: 1e-3,
+            artificial_viscosity: 0.0,
+            density_diffusion: 0.0,
+            free_surface: false,
             kernel: Kernel::CubicSpline,
             dimension: Dimension::Two,
             smoothing_length: 0.13,
@@ -281,6 +454,7 @@ mod tests {
             velocity: vec![[0.0; 3]; 3],
             density: vec![1000.0; 3],
             mass: vec![10.0; 3],
+            walls: Walls::default(),
         };
         let mut nan = state.clone();
         nan.velocity[1][0] = f64::NAN;
