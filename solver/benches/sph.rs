@@ -55,6 +55,7 @@ fn shear_wave(n: usize) -> (Fluid, State) {
         mass: vec![rho0 * spacing * spacing; n * n],
         position,
         walls: Walls::default(),
+        neighbour_list: Default::default(),
     };
     (fluid, state)
 }

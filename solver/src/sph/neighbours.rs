@@ -1,24 +1,51 @@
-//! Neighbour search by cell lists (Monaghan 1992; Dominguez et al. 2011):
-//! particles binned into cubic cells of edge 2h, the kernel's support, so
-//! every neighbour of a particle lies in its own cell or the 3^d − 1
-//! around it. Building the lists is O(N) and, at bounded particle density,
-//! so is finding every pair; both are checked against a brute-force scan.
+//! Neighbour search by cell lists (Monaghan 1992; Dominguez et al. 2011)
+//! and Verlet lists (Verlet 1967): particles binned into cubic cells no
+//! smaller than the search radius, so every neighbour of a particle lies in
+//! its own cell or the 3^d − 1 around it. Binning is a counting sort,
+//! O(N); finding every pair at bounded particle density is O(N) too; both
+//! are checked against a brute-force scan.
+//!
+//! A Verlet list keeps the candidates within the support plus a skin s and
+//! is rebuilt only once some particle has moved s/2 since the last build:
+//! until then no pair can have come within the support unlisted. Each step
+//! then only measures the listed pairs.
 //!
 //! Periodic directions wrap the cells and the separations (minimum image),
-//! for Poiseuille, Couette and Taylor–Green flows. Each particle's list is
-//! sorted by index, and the lists are built in parallel per particle, so the
-//! result does not depend on the thread count.
+//! for Poiseuille, Couette and Taylor–Green flows. The lists are built in
+//! parallel per particle, each in a fixed order (cell by cell, particles
+//! in index order within a cell), so the result does not depend on the
+//! thread count.
 
 use rayon::prelude::*;
 
 /// The domain's extent along each axis, periodic or not.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Domain {
-    /// Lower corner and lengths [m]; a non-periodic axis only uses the
-    /// corner to place cells, particles may lie outside it.
+    /// Lower corner and lengths [m]; on a non-periodic axis they bound
+    /// the fluid (`wcsph` reports a particle that leaves).
     pub origin: [f64; 3],
     pub lengths: [f64; 3],
     pub periodic: [bool; 3],
+}
+
+impl Domain {
+    /// x_i − x_j, the minimum image on periodic axes (for particles inside
+    /// the domain, whose separations are below one length).
+    pub fn separation(&self, a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| {
+            let d = a[k] - b[k];
+            let l = self.lengths[k];
+            if !self.periodic[k] {
+                d
+            } else if d > 0.5 * l {
+                d - l
+            } else if d < -0.5 * l {
+                d + l
+            } else {
+                d
+            }
+        })
+    }
 }
 
 /// One neighbour of a particle: its index and the separation
@@ -30,95 +57,244 @@ pub struct Neighbour {
     pub distance: f64,
 }
 
-/// The neighbours within `radius` of every particle (itself excluded),
-/// for positions `x` in `domain`. `radius` is the kernel support 2h.
-pub fn neighbours(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Vec<Vec<Neighbour>> {
-    assert!(radius > 0.0, "the search radius must be positive");
-    // Cells per axis: at least one, and on a periodic axis a whole number of
-    // cells no smaller than the radius, so wrapping keeps the 27-cell rule.
-    let cells: [i64; 3] = std::array::from_fn(|a| {
-        if domain.periodic[a] {
-            ((domain.lengths[a] / radius).floor() as i64).max(1)
-        } else {
-            i64::MAX
-        }
-    });
-    let size: [f64; 3] = std::array::from_fn(|a| {
-        if domain.periodic[a] {
-            domain.lengths[a] / cells[a] as f64
-        } else {
-            radius
-        }
-    });
-    let cell_of = |p: &[f64; 3]| -> [i64; 3] {
-        std::array::from_fn(|a| {
-            let c = ((p[a] - domain.origin[a]) / size[a]).floor() as i64;
-            if domain.periodic[a] {
-                c.rem_euclid(cells[a])
-            } else {
-                c
-            }
-        })
-    };
-    let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> =
-        std::collections::HashMap::new();
-    for (i, p) in x.iter().enumerate() {
-        grid.entry(cell_of(p)).or_default().push(i);
+/// Every particle's neighbours, one flat array: those of particle i are
+/// `entries[offsets[i]..offsets[i + 1]]`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Neighbours {
+    pub offsets: Vec<usize>,
+    pub entries: Vec<Neighbour>,
+}
+
+impl Neighbours {
+    pub fn of(&self, i: usize) -> &[Neighbour] {
+        &self.entries[self.offsets[i]..self.offsets[i + 1]]
     }
-    let separation = |i: usize, j: usize| -> [f64; 3] {
+
+    /// Particles listed.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The pairs (i, j), j ≠ i, closer than `radius`, for which `wanted(i, j)`
+/// holds: a cell-list search.
+pub fn candidates_within(
+    x: &[[f64; 3]],
+    domain: &Domain,
+    radius: f64,
+    wanted: &(dyn Fn(usize, usize) -> bool + Sync),
+) -> Neighbours {
+    assert!(radius > 0.0, "the search radius must be positive");
+    // Cells per axis: on a periodic axis a whole number of cells no smaller
+    // than the radius, so wrapping keeps the 27-cell rule; otherwise cells
+    // of edge `radius` over the particles' extent.
+    let (mut low, mut high) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in x {
+        for a in 0..3 {
+            low[a] = low[a].min(p[a]);
+            high[a] = high[a].max(p[a]);
+        }
+    }
+    let mut origin = [0.0; 3];
+    let mut size = [radius; 3];
+    let mut cells = [1usize; 3];
+    for a in 0..3 {
+        if domain.periodic[a] {
+            cells[a] = ((domain.lengths[a] / radius).floor() as usize).max(1);
+            size[a] = domain.lengths[a] / cells[a] as f64;
+            origin[a] = domain.origin[a];
+        } else if high[a] >= low[a] {
+            origin[a] = low[a];
+            cells[a] = ((high[a] - low[a]) / radius).floor() as usize + 1;
+        }
+    }
+    let cell_of = |p: &[f64; 3]| -> [usize; 3] {
         std::array::from_fn(|a| {
-            let d = x[i][a] - x[j][a];
+            let c = ((p[a] - origin[a]) / size[a]).floor() as i64;
             if domain.periodic[a] {
-                d - domain.lengths[a] * (d / domain.lengths[a]).round()
+                c.rem_euclid(cells[a] as i64) as usize
             } else {
-                d
+                (c.max(0) as usize).min(cells[a] - 1)
             }
         })
     };
-    (0..x.len())
+    let flat = |c: [usize; 3]| (c[2] * cells[1] + c[1]) * cells[0] + c[0];
+    // Counting sort of the particles by cell, index order kept within each.
+    let total = cells[0] * cells[1] * cells[2];
+    let home: Vec<usize> = x.iter().map(|p| flat(cell_of(p))).collect();
+    let mut start = vec![0usize; total + 1];
+    for &c in &home {
+        start[c + 1] += 1;
+    }
+    for c in 0..total {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut sorted = vec![0usize; x.len()];
+    for (i, &c) in home.iter().enumerate() {
+        sorted[fill[c]] = i;
+        fill[c] += 1;
+    }
+    let r2 = radius * radius;
+    let lists: Vec<Vec<Neighbour>> = (0..x.len())
         .into_par_iter()
         .map(|i| {
             let c = cell_of(&x[i]);
-            let mut visited: Vec<[i64; 3]> = Vec::with_capacity(27);
+            let mut visited = [usize::MAX; 27];
+            let mut seen = 0;
             let mut found = Vec::new();
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let cell: [i64; 3] = std::array::from_fn(|a| {
-                            let k = c[a] + [dx, dy, dz][a];
+            for dz in -1i64..=1 {
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let mut cell = [0usize; 3];
+                        let mut inside = true;
+                        for (a, d) in [dx, dy, dz].into_iter().enumerate() {
+                            let k = c[a] as i64 + d;
+                            let n = cells[a] as i64;
                             if domain.periodic[a] {
-                                k.rem_euclid(cells[a])
+                                cell[a] = k.rem_euclid(n) as usize;
+                            } else if (0..n).contains(&k) {
+                                cell[a] = k as usize;
                             } else {
-                                k
+                                inside = false;
                             }
-                        });
+                        }
+                        let f = flat(cell);
                         // Fewer than three cells on a periodic axis: the
                         // same cell can come round twice.
-                        if visited.contains(&cell) {
+                        if !inside || visited[..seen].contains(&f) {
                             continue;
                         }
-                        visited.push(cell);
-                        for &j in grid.get(&cell).map(Vec::as_slice).unwrap_or(&[]) {
-                            if j == i {
+                        visited[seen] = f;
+                        seen += 1;
+                        for &j in &sorted[start[f]..start[f + 1]] {
+                            if j == i || !wanted(i, j) {
                                 continue;
                             }
-                            let s = separation(i, j);
-                            let distance = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-                            if distance < radius {
+                            let s = domain.separation(&x[i], &x[j]);
+                            let d2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+                            if d2 < r2 {
                                 found.push(Neighbour {
                                     index: j,
                                     separation: s,
-                                    distance,
+                                    distance: d2.sqrt(),
                                 });
                             }
                         }
                     }
                 }
             }
-            found.sort_by_key(|n| n.index);
             found
         })
-        .collect()
+        .collect();
+    let mut offsets = Vec::with_capacity(x.len() + 1);
+    offsets.push(0);
+    for l in &lists {
+        offsets.push(offsets.last().expect("one offset") + l.len());
+    }
+    Neighbours {
+        offsets,
+        entries: lists.into_iter().flatten().collect(),
+    }
+}
+
+/// The neighbours within `radius` of every particle (itself excluded),
+/// for positions `x` in `domain`. `radius` is the kernel support 2h.
+pub fn neighbours(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Neighbours {
+    candidates_within(x, domain, radius, &|_, _| true)
+}
+
+/// A Verlet list over the support `radius` with skin `skin`, restricted
+/// to the pairs `wanted` keeps (wall particles need no wall neighbours).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct VerletList {
+    radius: f64,
+    skin: f64,
+    /// Positions at the last build, and the candidates then.
+    reference: Vec<[f64; 3]>,
+    candidates: Neighbours,
+    /// The particle each listed pair belongs to.
+    owner: Vec<usize>,
+    /// f(r) of each listed pair, as of the last refresh.
+    factors: Vec<f64>,
+    /// Builds so far, for the record.
+    pub builds: usize,
+}
+
+impl VerletList {
+    /// The support it lists pairs for.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    pub fn new(radius: f64, skin: f64) -> Self {
+        Self {
+            radius,
+            skin,
+            ..Self::default()
+        }
+    }
+
+    /// Brings the listed pairs' separations and distances to positions
+    /// `x`, with a radial factor f(r) of each (the kernel's (dW/dr)/r, in
+    /// the same pass), rebuilding the list first if some particle has
+    /// moved half the skin since the last build, or the particles
+    /// changed. Pairs beyond the support stay listed, and weigh zero in
+    /// every kernel sum.
+    pub fn refresh(
+        &mut self,
+        x: &[[f64; 3]],
+        domain: &Domain,
+        wanted: &(dyn Fn(usize, usize) -> bool + Sync),
+        factor: &(dyn Fn(f64) -> f64 + Sync),
+    ) {
+        let half = 0.5 * self.skin;
+        let moved = self.reference.len() != x.len()
+            || x.par_iter().zip(&self.reference).any(|(a, b)| {
+                let s = domain.separation(a, b);
+                s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
+            });
+        if moved {
+            self.candidates = candidates_within(x, domain, self.radius + self.skin, wanted);
+            self.owner = (0..x.len())
+                .flat_map(|i| std::iter::repeat_n(i, self.candidates.of(i).len()))
+                .collect();
+            self.reference = x.to_vec();
+            self.builds += 1;
+            self.factors = self
+                .candidates
+                .entries
+                .par_iter()
+                .map(|n| factor(n.distance))
+                .collect();
+            return;
+        }
+        self.candidates
+            .entries
+            .par_iter_mut()
+            .zip(&self.owner)
+            .zip(&mut self.factors)
+            .for_each(|((n, &i), f)| {
+                let s = domain.separation(&x[i], &x[n.index]);
+                n.separation = s;
+                n.distance = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+                *f = factor(n.distance);
+            });
+    }
+
+    /// The factors f(r) as of the last `refresh`, aligned with the pairs.
+    pub fn factors(&self) -> &[f64] {
+        &self.factors
+    }
+
+    /// The pairs as of the last `refresh`.
+    pub fn neighbours(&self) -> &Neighbours {
+        &self.candidates
+    }
 }
 
 #[cfg(test)]
@@ -176,9 +352,13 @@ mod tests {
                 periodic,
             };
             for radius in [0.08, 0.45] {
-                let found: Vec<Vec<usize>> = neighbours(&x, &domain, radius)
-                    .iter()
-                    .map(|l| l.iter().map(|n| n.index).collect())
+                let lists = neighbours(&x, &domain, radius);
+                let found: Vec<Vec<usize>> = (0..x.len())
+                    .map(|i| {
+                        let mut l: Vec<usize> = lists.of(i).iter().map(|n| n.index).collect();
+                        l.sort_unstable();
+                        l
+                    })
                     .collect();
                 assert_eq!(
                     found,
@@ -216,8 +396,8 @@ mod tests {
         ] {
             let h = ratio * spacing;
             let lists = neighbours(&x, &domain, Kernel::SUPPORT * h);
-            let rho: Vec<f64> = lists
-                .iter()
+            let rho: Vec<f64> = (0..x.len())
+                .map(|i| lists.of(i))
                 .map(|l| {
                     mass * (kernel.value(Dimension::Two, 0.0, h)
                         + l.iter()

@@ -27,7 +27,8 @@
 //! rate at the new velocities (`wcsph`).
 
 use super::kernel::{Dimension, Kernel};
-use super::neighbours::Neighbour;
+use super::neighbours::{Neighbour, Neighbours};
+use rayon::prelude::*;
 
 /// What the operators need of the particles: fluid particles first, then
 /// wall particles, whose pressure and density are extrapolated from the
@@ -37,17 +38,43 @@ pub struct Particles<'a> {
     pub mass: &'a [f64],
     pub density: &'a [f64],
     pub pressure: &'a [f64],
+    /// p/ρ² and 1/ρ of each particle (`per_particle`), read per pair.
+    pub pressure_term: &'a [f64],
+    pub inverse_density: &'a [f64],
     pub velocity: &'a [[f64; 3]],
     /// The velocity the laminar viscosity sees: a fluid particle's own, a
     /// wall particle's mirrored one.
     pub viscous_velocity: &'a [[f64; 3]],
     /// Particles below this index are fluid.
     pub fluid: usize,
-    pub neighbours: &'a [Vec<Neighbour>],
-    pub kernel: Kernel,
-    pub dimension: Dimension,
+    pub neighbours: &'a Neighbours,
+    /// (dW/dr)/r of each listed pair, aligned with `neighbours.entries`
+    /// (`pair_gradients`): both passes of a step read it.
+    pub pair_gradient: &'a [f64],
     /// h [m].
     pub smoothing_length: f64,
+}
+
+/// p/ρ² and 1/ρ of each particle, for pressures `p` and densities `rho`.
+pub fn per_particle(p: &[f64], rho: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    (
+        p.iter().zip(rho).map(|(p, r)| p / (r * r)).collect(),
+        rho.iter().map(|r| 1.0 / r).collect(),
+    )
+}
+
+/// (dW/dr)/r for every listed pair, in parallel; zero beyond the support.
+pub fn pair_gradients(
+    neighbours: &Neighbours,
+    kernel: Kernel,
+    dimension: Dimension,
+    h: f64,
+) -> Vec<f64> {
+    neighbours
+        .entries
+        .par_iter()
+        .map(|n| kernel.gradient(dimension, n.distance, h) / n.distance)
+        .collect()
 }
 
 /// The coefficients of the terms.
@@ -64,10 +91,19 @@ pub struct Terms {
 }
 
 impl Particles<'_> {
-    /// ∇_i W_ij and x_ij·∇_i W_ij / (r_ij² + η²) for one neighbour.
-    fn gradient(&self, n: &Neighbour) -> ([f64; 3], f64) {
+    /// The listed neighbours of i with their (dW/dr)/r (a Verlet list also
+    /// lists pairs beyond the support, whose factor is zero).
+    fn near(&self, i: usize) -> impl Iterator<Item = (&Neighbour, f64)> {
+        let range = self.neighbours.offsets[i]..self.neighbours.offsets[i + 1];
+        self.neighbours.entries[range.clone()]
+            .iter()
+            .zip(self.pair_gradient[range].iter().copied())
+    }
+
+    /// ∇_i W_ij and x_ij·∇_i W_ij / (r_ij² + η²) for one neighbour whose
+    /// (dW/dr)/r is `dw`.
+    fn gradient(&self, n: &Neighbour, dw: f64) -> ([f64; 3], f64) {
         let h = self.smoothing_length;
-        let dw = self.kernel.gradient(self.dimension, n.distance, h) / n.distance;
         let r2 = n.distance * n.distance;
         (n.separation.map(|s| dw * s), dw * r2 / (r2 + 0.01 * h * h))
     }
@@ -76,26 +112,32 @@ impl Particles<'_> {
     /// excluded) [m/s²].
     pub fn momentum(&self, i: usize, terms: &Terms) -> [f64; 3] {
         let h = self.smoothing_length;
-        let (m, rho, p) = (self.mass, self.density, self.pressure);
-        let (v, vv) = (self.velocity, self.viscous_velocity);
+        let eta2 = 0.01 * h * h;
+        let (m, rho, v, vv) = (
+            self.mass,
+            self.density,
+            self.velocity,
+            self.viscous_velocity,
+        );
+        let (pt, inv_rho) = (self.pressure_term, self.inverse_density);
+        let bulk = terms.artificial_viscosity * terms.sound_speed * h;
+        let laminar_i = 2.0 * terms.viscosity * inv_rho[i];
         let mut acc = [0.0; 3];
-        for n in &self.neighbours[i] {
+        for (n, dw) in self.near(i) {
             let j = n.index;
-            let (g, laplacian) = self.gradient(n);
-            let mut scalar = -m[j] * (p[i] / (rho[i] * rho[i]) + p[j] / (rho[j] * rho[j]));
-            if terms.artificial_viscosity > 0.0 {
-                let approach: f64 = (0..3).map(|a| (v[i][a] - v[j][a]) * n.separation[a]).sum();
+            let x = n.separation;
+            let inv_r2 = 1.0 / (n.distance * n.distance + eta2);
+            let mut scalar = -m[j] * (pt[i] + pt[j]);
+            if bulk > 0.0 {
+                let approach: f64 = (0..3).map(|a| (v[i][a] - v[j][a]) * x[a]).sum();
                 if approach < 0.0 {
-                    let r2 = n.distance * n.distance + 0.01 * h * h;
-                    let pi_ij = -terms.artificial_viscosity * terms.sound_speed * h * approach
-                        / r2
-                        / (0.5 * (rho[i] + rho[j]));
-                    scalar -= m[j] * pi_ij;
+                    // Π_ij = −α c0 h (v_ij·x_ij)/(r² + η²) / ρ̄_ij.
+                    scalar += m[j] * bulk * approach * inv_r2 * 2.0 / (rho[i] + rho[j]);
                 }
             }
-            let laminar = m[j] * 2.0 * terms.viscosity / (rho[i] * rho[j]) * laplacian;
+            let laminar = m[j] * laminar_i * inv_rho[j] * dw * n.distance * n.distance * inv_r2;
             for a in 0..3 {
-                acc[a] += scalar * g[a] + laminar * (v[i][a] - vv[j][a]);
+                acc[a] += scalar * dw * x[a] + laminar * (v[i][a] - vv[j][a]);
             }
         }
         acc
@@ -106,9 +148,9 @@ impl Particles<'_> {
         let (m, rho, v) = (self.mass, self.density, self.velocity);
         let diffusion = terms.density_diffusion * self.smoothing_length * terms.sound_speed * 2.0;
         let mut rate = 0.0;
-        for n in &self.neighbours[i] {
+        for (n, dw) in self.near(i) {
             let j = n.index;
-            let (g, laplacian) = self.gradient(n);
+            let (g, laplacian) = self.gradient(n, dw);
             rate += m[j] * (0..3).map(|a| (v[i][a] - v[j][a]) * g[a]).sum::<f64>();
             if diffusion > 0.0 && j < self.fluid {
                 rate += diffusion * m[j] / rho[j] * (rho[i] - rho[j]) * laplacian;
@@ -146,6 +188,7 @@ mod tests {
         let (x, domain) = lattice(16, 1.0);
         let h = 1.3 / 16.0;
         let lists = neighbours(&x, &domain, Kernel::SUPPORT * h);
+        let gradient = pair_gradients(&lists, Kernel::CubicSpline, Dimension::Two, h);
         let n = x.len();
         let mass = vec![1000.0 / (16.0 * 16.0); n];
         let density = vec![1000.0; n];
@@ -158,24 +201,33 @@ mod tests {
             density_diffusion: 0.1,
             sound_speed: 1.0,
         };
-        let particles = |pressure| Particles {
-            mass: &mass,
-            density: &density,
-            pressure,
-            velocity: &translating,
-            viscous_velocity: &translating,
-            fluid: n,
-            neighbours: &lists,
-            kernel: Kernel::CubicSpline,
-            dimension: Dimension::Two,
-            smoothing_length: h,
+        let uniform_terms = per_particle(&p, &density);
+        let varying_terms = per_particle(&varying, &density);
+        let particles = |pressure: &'static str| {
+            let (p, (pt, inv)) = match pressure {
+                "uniform" => (&p, &uniform_terms),
+                _ => (&varying, &varying_terms),
+            };
+            Particles {
+                mass: &mass,
+                density: &density,
+                pressure: p,
+                pressure_term: pt,
+                inverse_density: inv,
+                velocity: &translating,
+                viscous_velocity: &translating,
+                fluid: n,
+                neighbours: &lists,
+                pair_gradient: &gradient,
+                smoothing_length: h,
+            }
         };
         let mut total = [0.0; 3];
         for (i, m) in mass.iter().enumerate() {
-            assert!(particles(&p).density_rate(i, &terms).abs() < 1e-9);
-            let a = particles(&p).momentum(i, &terms);
+            assert!(particles("uniform").density_rate(i, &terms).abs() < 1e-9);
+            let a = particles("uniform").momentum(i, &terms);
             assert!(a.iter().all(|c| c.abs() < 1e-9), "{a:?}");
-            let b = particles(&varying).momentum(i, &terms);
+            let b = particles("varying").momentum(i, &terms);
             for c in 0..3 {
                 total[c] += m * b[c];
             }
@@ -200,22 +252,25 @@ mod tests {
             let (x, domain) = lattice(n, length);
             let h = 1.3 * length / n as f64;
             let lists = neighbours(&x, &domain, Kernel::SUPPORT * h);
+            let gradient = pair_gradients(&lists, Kernel::CubicSpline, Dimension::Two, h);
             let count = x.len();
             let mass = vec![rho0 * (length / n as f64).powi(2); count];
             let density = vec![rho0; count];
             let k = 2.0 * PI / length;
             let velocity: Vec<[f64; 3]> = x.iter().map(|p| [(k * p[1]).sin(), 0.0, 0.0]).collect();
             let pressure = vec![0.0; count];
+            let (pressure_term, inverse_density) = per_particle(&pressure, &density);
             let particles = Particles {
                 mass: &mass,
                 density: &density,
                 pressure: &pressure,
+                pressure_term: &pressure_term,
+                inverse_density: &inverse_density,
                 velocity: &velocity,
                 viscous_velocity: &velocity,
                 fluid: count,
                 neighbours: &lists,
-                kernel: Kernel::CubicSpline,
-                dimension: Dimension::Two,
+                pair_gradient: &gradient,
                 smoothing_length: h,
             };
             let terms = Terms {

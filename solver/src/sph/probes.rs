@@ -32,8 +32,8 @@ pub fn sample(
     x.extend_from_slice(points);
     let h = fluid.smoothing_length;
     let lists = neighbours(&x, &fluid.domain, Kernel::SUPPORT * h);
-    lists[count..]
-        .iter()
+    (count..x.len())
+        .map(|k| lists.of(k))
         .map(|list| {
             let (mut weight, mut pressure, mut velocity) = (0.0, 0.0, [0.0; 3]);
             for n in list.iter().filter(|n| n.index < count) {
@@ -121,6 +121,7 @@ mod tests {
             velocity,
             position,
             walls: Walls::default(),
+            neighbour_list: Default::default(),
         };
         let evaluation = Evaluation {
             acceleration: vec![[0.0; 3]; n * n],

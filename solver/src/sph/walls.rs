@@ -167,8 +167,8 @@ mod tests {
         };
         let mut held = 0;
         for w in fluid..x.len() {
-            let state = field.wall_state([0.0; 3], &lists[w]);
-            let fluid_neighbours: Vec<_> = lists[w].iter().filter(|n| n.index < fluid).collect();
+            let state = field.wall_state([0.0; 3], lists.of(w));
+            let fluid_neighbours: Vec<_> = lists.of(w).iter().filter(|n| n.index < fluid).collect();
             if fluid_neighbours.is_empty() {
                 // The third layer lies beyond 2h = 2.6Δ of every fluid particle.
                 assert_eq!(state.density, rho0);

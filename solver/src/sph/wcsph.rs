@@ -19,8 +19,8 @@
 
 use super::eos::Eos;
 use super::kernel::{Dimension, Kernel};
-use super::neighbours::{Domain, Neighbour, neighbours};
-use super::operators::{Particles, Terms};
+use super::neighbours::{Domain, Neighbours, VerletList, candidates_within};
+use super::operators::{Particles, Terms, pair_gradients, per_particle};
 use super::walls::{FluidField, WallState, Walls};
 use rayon::prelude::*;
 use thiserror::Error;
@@ -59,6 +59,9 @@ pub struct State {
     pub density: Vec<f64>,
     pub mass: Vec<f64>,
     pub walls: Walls,
+    /// The neighbour list carried from step to step (rebuilt by `step` as
+    /// the particles move; start from `VerletList::default()`).
+    pub neighbour_list: VerletList,
 }
 
 /// The fluid's rates at a state, with the pressures they came from.
@@ -75,31 +78,35 @@ pub struct Evaluation {
 }
 
 /// The fluid and wall particles as the operators read them.
-struct Assembly {
+struct Assembly<'a> {
     mass: Vec<f64>,
     density: Vec<f64>,
     all_pressure: Vec<f64>,
+    pressure_term: Vec<f64>,
+    inverse_density: Vec<f64>,
     velocity: Vec<[f64; 3]>,
     viscous_velocity: Vec<[f64; 3]>,
     fluid: usize,
-    lists: Vec<Vec<Neighbour>>,
+    lists: &'a Neighbours,
+    pair_gradient: std::borrow::Cow<'a, [f64]>,
     /// The fluid's pressures and the walls' states.
     pressure: Vec<f64>,
     walls: Vec<WallState>,
 }
 
-impl Assembly {
+impl Assembly<'_> {
     fn particles(&self, fluid: &Fluid) -> Particles<'_> {
         Particles {
             mass: &self.mass,
             density: &self.density,
             pressure: &self.all_pressure,
+            pressure_term: &self.pressure_term,
+            inverse_density: &self.inverse_density,
             velocity: &self.velocity,
             viscous_velocity: &self.viscous_velocity,
             fluid: self.fluid,
-            neighbours: &self.lists,
-            kernel: fluid.kernel,
-            dimension: fluid.dimension,
+            neighbours: self.lists,
+            pair_gradient: &self.pair_gradient,
             smoothing_length: fluid.smoothing_length,
         }
     }
@@ -156,18 +163,30 @@ impl Fluid {
         dt
     }
 
-    /// Everything the operators read at `state`: one neighbour search over
-    /// fluid and wall particles, the pressures, and the walls' states
-    /// from the fluid around them.
-    fn assemble(&self, state: &State) -> Assembly {
+    /// Fluid then wall positions, and the pairs the operators need: all but
+    /// wall–wall.
+    fn positions(state: &State) -> (Vec<[f64; 3]>, impl Fn(usize, usize) -> bool + Sync + use<>) {
         let fluid = state.mass.len();
         let mut position = state.position.clone();
         position.extend_from_slice(&state.walls.position);
-        let lists = neighbours(
-            &position,
-            &self.domain,
-            Kernel::SUPPORT * self.smoothing_length,
-        );
+        (position, move |i: usize, j: usize| i < fluid || j < fluid)
+    }
+
+    /// The skin of the Verlet list: a tenth of the support, the best of
+    /// 0.05 to 0.3 LAMMPS's SPH runs found for these flows.
+    fn skin(&self) -> f64 {
+        0.1 * Kernel::SUPPORT * self.smoothing_length
+    }
+
+    /// Everything the operators read at `state` with neighbours `lists`:
+    /// the pressures, and the walls' states from the fluid around them.
+    fn assemble<'a>(
+        &self,
+        state: &State,
+        lists: &'a Neighbours,
+        pair_gradient: std::borrow::Cow<'a, [f64]>,
+    ) -> Assembly<'a> {
+        let fluid = state.mass.len();
         let floor = if self.free_surface {
             self.eos.pressure(self.eos.reference_density(), 0.0)
         } else {
@@ -190,7 +209,7 @@ impl Fluid {
         };
         let walls: Vec<WallState> = (0..state.walls.len())
             .into_par_iter()
-            .map(|w| field.wall_state(state.walls.velocity[w], &lists[fluid + w]))
+            .map(|w| field.wall_state(state.walls.velocity[w], lists.of(fluid + w)))
             .collect();
         let chain = |own: &[f64], wall: fn(&WallState) -> f64| -> Vec<f64> {
             own.iter().copied().chain(walls.iter().map(wall)).collect()
@@ -199,18 +218,24 @@ impl Fluid {
         velocity.extend_from_slice(&state.walls.velocity);
         let mut viscous_velocity = state.velocity.clone();
         viscous_velocity.extend(walls.iter().map(|w| w.viscous_velocity));
+        let density = chain(&state.density, |w| w.density);
+        let all_pressure = chain(&pressure, |w| w.pressure);
+        let (pressure_term, inverse_density) = per_particle(&all_pressure, &density);
         Assembly {
+            pressure_term,
+            inverse_density,
             mass: state
                 .mass
                 .iter()
                 .chain(&state.walls.mass)
                 .copied()
                 .collect(),
-            density: chain(&state.density, |w| w.density),
-            all_pressure: chain(&pressure, |w| w.pressure),
+            density,
+            all_pressure,
             velocity,
             viscous_velocity,
             fluid,
+            pair_gradient,
             lists,
             pressure,
             walls,
@@ -227,7 +252,7 @@ impl Fluid {
     }
 
     /// dv/dt of every fluid particle, body force included, in parallel.
-    fn accelerations(&self, a: &Assembly) -> Vec<[f64; 3]> {
+    fn accelerations(&self, a: &Assembly<'_>) -> Vec<[f64; 3]> {
         let (particles, terms) = (a.particles(self), self.terms());
         (0..a.fluid)
             .into_par_iter()
@@ -239,7 +264,7 @@ impl Fluid {
     }
 
     /// dρ/dt of every fluid particle, in parallel.
-    fn density_rates(&self, a: &Assembly) -> Vec<f64> {
+    fn density_rates(&self, a: &Assembly<'_>) -> Vec<f64> {
         let (particles, terms) = (a.particles(self), self.terms());
         (0..a.fluid)
             .into_par_iter()
@@ -250,7 +275,11 @@ impl Fluid {
     /// The accelerations and density rates at `state`, with the pressures
     /// they came from.
     pub fn evaluate(&self, state: &State) -> Evaluation {
-        let a = self.assemble(state);
+        let (position, wanted) = Self::positions(state);
+        let support = Kernel::SUPPORT * self.smoothing_length;
+        let lists = candidates_within(&position, &self.domain, support, &wanted);
+        let gradient = pair_gradients(&lists, self.kernel, self.dimension, self.smoothing_length);
+        let a = self.assemble(state, &lists, gradient.into());
         Evaluation {
             acceleration: self.accelerations(&a),
             density_rate: self.density_rates(&a),
@@ -272,7 +301,23 @@ impl Fluid {
     /// Advances `state` by one step of at most `max_dt`; returns the step
     /// taken [s]. `step` numbers it in errors.
     pub fn step(&self, step: usize, state: &mut State, max_dt: f64) -> Result<f64, SphError> {
-        let mut assembly = self.assemble(state);
+        let (position, wanted) = Self::positions(state);
+        let support = Kernel::SUPPORT * self.smoothing_length;
+        if state.neighbour_list.radius() != support {
+            state.neighbour_list = VerletList::new(support, self.skin());
+        }
+        let (kernel, dim, h) = (self.kernel, self.dimension, self.smoothing_length);
+        state
+            .neighbour_list
+            .refresh(&position, &self.domain, &wanted, &|r| {
+                kernel.gradient(dim, r, h) / r
+            });
+        let list = &state.neighbour_list;
+        let mut assembly = self.assemble(
+            state,
+            list.neighbours(),
+            std::borrow::Cow::Borrowed(list.factors()),
+        );
         let acceleration = self.accelerations(&assembly);
         let dt = self.time_step(state, &acceleration).min(max_dt);
         for (i, acc) in acceleration.iter().enumerate() {
@@ -398,6 +443,7 @@ mod tests {
             mass: vec![rho0 * spacing * spacing; n * n],
             position,
             walls: Walls::default(),
+            neighbour_list: Default::default(),
         };
         let energy = |s: &State| -> f64 {
             s.velocity
@@ -455,6 +501,7 @@ mod tests {
             density: vec![1000.0; 3],
             mass: vec![10.0; 3],
             walls: Walls::default(),
+            neighbour_list: Default::default(),
         };
         let mut nan = state.clone();
         nan.velocity[1][0] = f64::NAN;
