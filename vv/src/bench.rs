@@ -124,7 +124,7 @@ fn measure(
         .external
         .as_ref()
         .ok_or("the case names no [external] code to compare with")?;
-    check_python()?;
+    let python = interpreter(external)?;
     let scratch = tempfile::tempdir().map_err(|e| format!("scratch folder: {e}"))?;
     crate::export::export(case, scratch.path())?;
     let me = std::env::current_exe().map_err(|e| format!("cannot find vv itself: {e}"))?;
@@ -141,7 +141,7 @@ fn measure(
             c
         };
         let theirs = || {
-            let mut c = Command::new(PYTHON);
+            let mut c = Command::new(&python);
             c.arg(&external.script)
                 .arg(scratch.path())
                 .args(["--level", &label, "--bench"]);
@@ -183,17 +183,41 @@ fn measure(
     Ok(levels)
 }
 
-fn check_python() -> Result<(), String> {
-    let probe = Command::new(PYTHON)
-        .args(["-c", "import dolfinx"])
-        .output()
-        .map_err(|e| format!("cannot run {PYTHON}: {e}"))?;
-    if probe.status.success() {
-        Ok(())
-    } else {
-        Err(format!(
-            "{PYTHON} cannot import dolfinx: install it with `apt-get install -y python3-dolfinx libopenblas0-openmp` (see reference/fenicsx/regenerate.sh)"
-        ))
+/// The interpreter of the external code's script, checked: Debian's
+/// `/usr/bin/python3` with dolfinx for FEniCSx; for LAMMPS the Python of
+/// the venv beside its script (`reference/lammps/.venv`), whose `lmp` the
+/// script runs.
+fn interpreter(external: &crate::case::External) -> Result<PathBuf, String> {
+    match external.code {
+        crate::case::ExternalCode::Fenicsx => {
+            let probe = Command::new(PYTHON)
+                .args(["-c", "import dolfinx"])
+                .output()
+                .map_err(|e| format!("cannot run {PYTHON}: {e}"))?;
+            if probe.status.success() {
+                Ok(PathBuf::from(PYTHON))
+            } else {
+                Err(format!(
+                    "{PYTHON} cannot import dolfinx: install it with `apt-get install -y python3-dolfinx libopenblas0-openmp` (see reference/fenicsx/regenerate.sh)"
+                ))
+            }
+        }
+        crate::case::ExternalCode::Lammps => {
+            let venv = external
+                .script
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join(".venv");
+            let python = venv.join("bin/python");
+            if venv.join("bin/lmp").is_file() && python.is_file() {
+                Ok(python)
+            } else {
+                Err(format!(
+                    "LAMMPS is not installed in {}: run reference/lammps/regenerate.sh (or `python3 -m venv {0} && {0}/bin/pip install \"lammps[mpi]\"`)",
+                    venv.display()
+                ))
+            }
+        }
     }
 }
 
@@ -267,6 +291,22 @@ fn machine() -> String {
 /// The worker: solves level `label` of `case` from the mesh file `vv
 /// export` wrote under `folder`, and returns its timer readings.
 pub fn worker(case: &Case, folder: &Path, label: &str) -> Result<WorkerReport, String> {
+    if matches!(
+        case.file.kind,
+        crate::case::CaseKind::SphPoiseuille | crate::case::CaseKind::SphDamBreak
+    ) {
+        let (particles, setup_s, solve_s) =
+            crate::verification::sph::lammps::bench_level(case, label)?;
+        return Ok(WorkerReport {
+            label: label.to_string(),
+            dofs: particles,
+            setup_s,
+            assembly_s: 0.0,
+            solve_s,
+            total_s: setup_s + solve_s,
+            peak_rss_mib: peak_rss_mib()?,
+        });
+    }
     if case.file.kind == crate::case::CaseKind::HertzContact {
         let (dofs, setup_s, solve_s) =
             crate::verification::contact::hertz::bench_level(case, folder, label)?;

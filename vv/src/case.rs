@@ -109,6 +109,19 @@ pub enum CaseKind {
     SphereContactRing,
     /// A rigid cylinder expanding an elastic tube through frictionless penalty contact, against Lamé.
     CylinderExpansion,
+    /// SPH plane Poiseuille flow from rest against the Morris series, over
+    /// particle spacings.
+    SphPoiseuille,
+    /// SPH Couette flow from rest against its series, over particle spacings.
+    SphCouette,
+    /// SPH collapse of a water column against Martin & Moyce's surge front.
+    SphDamBreak,
+    /// The SPH Taylor–Green vortex in a periodic square: the kinetic
+    /// energy's decay rate against 4νk², over particle spacings.
+    SphTaylorGreen,
+    /// An SPH liquid layer at rest on a wall under gravity: hydrostatic
+    /// pressure, and stillness.
+    SphHydrostatic,
 }
 
 impl CaseKind {
@@ -127,6 +140,11 @@ impl CaseKind {
             CaseKind::ContactPatch => "contact-patch",
             CaseKind::SphereContactRing => "sphere-contact-ring",
             CaseKind::CylinderExpansion => "cylinder-expansion",
+            CaseKind::SphPoiseuille => "sph-poiseuille",
+            CaseKind::SphCouette => "sph-couette",
+            CaseKind::SphDamBreak => "sph-dam-break",
+            CaseKind::SphTaylorGreen => "sph-taylor-green",
+            CaseKind::SphHydrostatic => "sph-hydrostatic",
         }
     }
 }
@@ -206,6 +224,16 @@ pub struct CaseFile {
     pub ring: Option<crate::verification::contact::sphere_ring::RingSpec>,
     /// For `cylinder-expansion` cases.
     pub expansion: Option<crate::verification::contact::expansion::ExpansionSpec>,
+    /// For SPH cases: the fluid's law and the discretisation.
+    pub fluid: Option<crate::verification::sph::FluidSpec>,
+    /// For `sph-poiseuille` and `sph-couette` cases.
+    pub channel: Option<crate::verification::sph::channel::ChannelSpec>,
+    /// For `sph-dam-break` cases.
+    pub dam_break: Option<crate::verification::sph::dam_break::DamBreakSpec>,
+    /// For `sph-taylor-green` cases.
+    pub taylor_green: Option<crate::verification::sph::taylor_green::TaylorGreenSpec>,
+    /// For `sph-hydrostatic` cases.
+    pub column: Option<crate::verification::sph::hydrostatic::ColumnSpec>,
     /// Outputs of an external code that solved the same problem on the
     /// same meshes, to compare with level by level.
     pub external: Option<ExternalSpec>,
@@ -390,12 +418,14 @@ fn bar_settings(
 #[serde(rename_all = "lowercase")]
 pub enum ExternalCode {
     Fenicsx,
+    Lammps,
 }
 
 impl ExternalCode {
     pub fn as_str(self) -> &'static str {
         match self {
             ExternalCode::Fenicsx => "FEniCSx",
+            ExternalCode::Lammps => "LAMMPS",
         }
     }
 }
@@ -848,6 +878,22 @@ pub fn parse(path: &Path, source: String, tier: Tier) -> Result<Case, CaseError>
         }
         CaseKind::CylinderExpansion => {
             crate::verification::contact::expansion::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::SphPoiseuille | CaseKind::SphCouette => {
+            crate::verification::sph::channel::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::SphDamBreak => {
+            crate::verification::sph::dam_break::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::SphTaylorGreen => {
+            crate::verification::sph::taylor_green::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::SphHydrostatic => {
+            crate::verification::sph::hydrostatic::setup(path, &source, &file)?;
             (Vec::new(), None)
         }
         CaseKind::ClinicalComparison => {

@@ -27,8 +27,16 @@ pub fn mesh_file(label: &str) -> String {
 
 /// Writes the meshes and `problem.json` of `case` under `out`.
 pub fn export(case: &Case, out: &Path) -> Result<(), String> {
-    if case.file.kind == CaseKind::HertzContact {
-        return crate::verification::contact::hertz::export(case, out);
+    match case.file.kind {
+        CaseKind::HertzContact => return crate::verification::contact::hertz::export(case, out),
+        CaseKind::SphPoiseuille
+        | CaseKind::SphCouette
+        | CaseKind::SphDamBreak
+        | CaseKind::SphTaylorGreen
+        | CaseKind::SphHydrostatic => {
+            return crate::verification::sph::lammps::export(case, out);
+        }
+        _ => {}
     }
     let mut levels = Vec::new();
     for (index, spec) in case.levels.iter().enumerate() {
@@ -140,7 +148,12 @@ pub fn export(case: &Case, out: &Path) -> Result<(), String> {
         | CaseKind::ContactPatch
         | CaseKind::SlidingBlock
         | CaseKind::SphereContactRing
-        | CaseKind::CylinderExpansion => {
+        | CaseKind::CylinderExpansion
+        | CaseKind::SphPoiseuille
+        | CaseKind::SphCouette
+        | CaseKind::SphDamBreak
+        | CaseKind::SphTaylorGreen
+        | CaseKind::SphHydrostatic => {
             unreachable!("has no (E, ν) material: rejected above")
         }
     }

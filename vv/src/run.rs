@@ -237,6 +237,12 @@ fn run_case(c: &case::Case, out: &Path, progress: &dyn Fn(&str)) -> Result<CaseR
         CaseKind::CylinderExpansion => {
             crate::verification::contact::expansion::run(c, out, progress)?
         }
+        CaseKind::SphPoiseuille | CaseKind::SphCouette => {
+            crate::verification::sph::channel::run(c, out, progress)?
+        }
+        CaseKind::SphDamBreak => crate::verification::sph::dam_break::run(c, out, progress)?,
+        CaseKind::SphTaylorGreen => crate::verification::sph::taylor_green::run(c, out, progress)?,
+        CaseKind::SphHydrostatic => crate::verification::sph::hydrostatic::run(c, out, progress)?,
     };
     Ok(CaseResult {
         name: c.file.name.clone(),

@@ -309,7 +309,7 @@ fn commit(tmp: &Path, path: &Path) -> Result<(), ReportError> {
 
 /// Writes `bytes` to `path` atomically (temporary sibling, then rename),
 /// creating the parent folder.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     create_parent(path)?;
     let tmp = temporary_path(path);
     fs::write(&tmp, bytes).map_err(|source| ReportError::Write {

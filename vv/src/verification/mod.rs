@@ -4,11 +4,13 @@
 pub mod contact;
 pub mod convergence;
 pub mod elastic_study;
+pub mod fields;
 pub mod gci;
 pub mod lame;
 pub mod linear_elastic_mms;
 pub mod mms;
 pub mod rigid_rotation;
+pub mod sph;
 pub mod uniaxial;
 pub mod vibrating_bar;
 
@@ -22,6 +24,18 @@ use tavi_solver::mesh::TetMesh;
 pub fn level_labels(case: &Case) -> Result<Vec<String>, CaseError> {
     match case.file.kind {
         CaseKind::HertzContact => contact::hertz::level_labels(case),
+        CaseKind::SphPoiseuille | CaseKind::SphCouette => {
+            let setup = sph::channel::setup(&case.path, &case.source, &case.file)?;
+            Ok(setup.resolutions.iter().map(|n| n.to_string()).collect())
+        }
+        CaseKind::SphDamBreak => {
+            let setup = sph::dam_break::setup(&case.path, &case.source, &case.file)?;
+            Ok(setup.levels().iter().map(|n| n.to_string()).collect())
+        }
+        CaseKind::SphTaylorGreen => {
+            let setup = sph::taylor_green::setup(&case.path, &case.source, &case.file)?;
+            Ok(setup.resolutions.iter().map(|n| n.to_string()).collect())
+        }
         _ => Ok(case.levels.iter().map(|l| l.label()).collect()),
     }
 }
@@ -60,11 +74,16 @@ pub fn solve_case_level(
         | CaseKind::ContactPatch
         | CaseKind::SlidingBlock
         | CaseKind::SphereContactRing
-        | CaseKind::CylinderExpansion => Err(CaseError::new(
+        | CaseKind::CylinderExpansion
+        | CaseKind::SphPoiseuille
+        | CaseKind::SphCouette
+        | CaseKind::SphDamBreak
+        | CaseKind::SphTaylorGreen
+        | CaseKind::SphHydrostatic => Err(CaseError::new(
             &case.path,
             "",
             None,
-            "a uniaxial-stretch, rigid-rotation or contact case meshes its own geometry; it has no refinement level to solve",
+            "a uniaxial-stretch, rigid-rotation, contact or SPH case builds its own geometry; it has no mesh level to solve",
         )),
     }
 }

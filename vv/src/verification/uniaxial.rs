@@ -113,10 +113,21 @@ pub(crate) fn reject_foreign_tables(
         ("manufactured", file.manufactured.is_some()),
         ("lame", file.lame.is_some()),
         ("comparison", file.comparison.is_some()),
-        // Hertz is solved by FEniCSx too (reference/fenicsx/hertz_contact.py).
+        // Hertz is solved by FEniCSx too (reference/fenicsx/hertz_contact.py),
+        // Poiseuille and the dam break by LAMMPS (reference/lammps/).
         (
             "external",
-            file.external.is_some() && file.kind != crate::case::CaseKind::HertzContact,
+            file.external.is_some()
+                && !matches!(
+                    file.kind,
+                    crate::case::CaseKind::HertzContact
+                        | crate::case::CaseKind::SphPoiseuille
+                        | crate::case::CaseKind::SphDamBreak
+                ),
+        ),
+        (
+            "fluid",
+            file.fluid.is_some() && !file.kind.as_str().starts_with("sph-"),
         ),
         ("vibrating_bar", file.vibrating_bar.is_some()),
     ];
