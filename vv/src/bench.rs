@@ -47,6 +47,10 @@ pub struct BenchLevel {
     /// whose Dirichlet rows stay in the matrix).
     pub dofs: usize,
     pub external_dofs: usize,
+    /// Time steps each code took, for time-stepping cases (SPH), whose
+    /// speed is particle-steps per second of the solve.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps: Option<usize>,
     pub ours: Timing,
     pub theirs: Timing,
 }
@@ -176,6 +180,7 @@ fn measure(
             label,
             dofs: ours[0].0.dofs,
             external_dofs: theirs[0].0.dofs,
+            steps: crate::verification::sph::lammps::bench_steps(case),
             ours: medians(&ours),
             theirs: medians(&theirs),
         });

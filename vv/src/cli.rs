@@ -61,7 +61,7 @@ pub enum Command {
         #[arg(long, default_value_t = 3)]
         repetitions: usize,
     },
-    /// Time our solver and the case's external code (FEniCSx) on the same
+    /// Time our solver and the case's external code (FEniCSx, LAMMPS) on the same
     /// mesh files in one run: per level, a warm-up and --repetitions runs of
     /// each, interleaved; prints medians, ratios and peak memory, and writes
     /// bench.json, bench.md and a scaling plot under --out.

@@ -58,8 +58,9 @@ pub(super) fn headline(bench: &Bench) -> String {
         (lo.min(r), hi.max(r))
     });
     let faster = ratios.iter().filter(|&&r| r > 1.0).count();
+    let throughput = throughput_line(bench);
     format!(
-        "{} / vv, end to end (process wall, median of {}): {}× to {}×; vv faster on {} of {} levels. Both on {}, {}, on the same mesh files; the agreement says how closely the two solutions match.",
+        "{} / vv, end to end (process wall, median of {}): {}× to {}×; vv faster on {} of {} levels.{throughput} Both on {}, {}, on the same mesh files or particles; the agreement says how closely the two solutions match.",
         bench.code,
         bench.repetitions,
         sig(lo, 3),
@@ -68,6 +69,37 @@ pub(super) fn headline(bench: &Bench) -> String {
         ratios.len(),
         bench.machine,
         bench.date
+    )
+}
+
+/// Particle-steps per second of the solve, vv's and the other code's.
+fn throughput(l: &BenchLevel) -> Option<(f64, f64)> {
+    let steps = l.steps? as f64;
+    Some((
+        l.dofs as f64 * steps / l.ours.solve_s,
+        l.external_dofs as f64 * steps / l.theirs.solve_s,
+    ))
+}
+
+/// For time-stepping benches: the throughput ratio over the levels.
+fn throughput_line(bench: &Bench) -> String {
+    let ratios: Vec<f64> = bench
+        .levels
+        .iter()
+        .filter_map(throughput)
+        .map(|(ours, theirs)| ours / theirs)
+        .collect();
+    if ratios.is_empty() {
+        return String::new();
+    }
+    let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| {
+        (lo.min(r), hi.max(r))
+    });
+    format!(
+        " Throughput of the time steps alone (particle-steps per second of the solve, same particles and steps), vv / {}: {}× to {}×.",
+        bench.code,
+        sig(lo, 3),
+        sig(hi, 3)
     )
 }
 
@@ -84,11 +116,20 @@ fn row_cells(l: &BenchLevel) -> Vec<String> {
         }
     }
     cells.extend([sig(l.ours.peak_rss_mib, 4), sig(l.theirs.peak_rss_mib, 4)]);
+    if let Some((ours, theirs)) = throughput(l) {
+        cells.extend([
+            l.steps.unwrap_or(0).to_string(),
+            sig(ours, 3),
+            sig(theirs, 3),
+            format!("{}×", sig(ours / theirs, 3)),
+        ]);
+    }
     cells
 }
 
-fn header_cells(code: &str) -> Vec<String> {
-    let mut cells = vec!["level".to_string(), format!("unknowns (vv / {code})")];
+fn header_cells(code: &str, stepping: bool) -> Vec<String> {
+    let size = if stepping { "particles" } else { "unknowns" };
+    let mut cells = vec!["level".to_string(), format!("{size} (vv / {code})")];
     for (phase, _) in PHASES {
         cells.extend([
             format!("{phase} vv [s]"),
@@ -100,6 +141,14 @@ fn header_cells(code: &str) -> Vec<String> {
         "peak memory vv [MiB]".into(),
         format!("peak memory {code} [MiB]"),
     ]);
+    if stepping {
+        cells.extend([
+            "steps".into(),
+            "vv [particle-steps/s]".into(),
+            format!("{code} [particle-steps/s]"),
+            format!("vv/{code}"),
+        ]);
+    }
     cells
 }
 
@@ -112,7 +161,7 @@ pub(super) fn bench_markdown(out: &mut String, case: &str, bench: &Bench) {
     if bench.levels.is_empty() {
         return;
     }
-    let header = header_cells(&bench.code);
+    let header = header_cells(&bench.code, bench.levels.iter().any(|l| l.steps.is_some()));
     out.push_str(&format!("\n| {} |\n", header.join(" | ")));
     out.push_str(&format!("|{}\n", "---|".repeat(header.len())));
     for l in &bench.levels {
@@ -135,7 +184,7 @@ pub(super) fn bench_html(page: &mut String, bench: &Bench) {
         return;
     }
     page.push_str("<table>\n<tr>");
-    for h in header_cells(&bench.code) {
+    for h in header_cells(&bench.code, bench.levels.iter().any(|l| l.steps.is_some())) {
         page.push_str(&format!("<th>{}</th>", esc(&h)));
     }
     page.push_str("</tr>\n");

@@ -338,7 +338,7 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
             measured(theirs_error / worst(&ours), "1", None, "reference-code"),
         );
         series.push(PlotSeries {
-            label: outputs.provenance_line(),
+            label: format!("{}, same particles", outputs.code()),
             x: curve.iter().map(|p| p.0).collect(),
             y: curve.iter().map(|p| p.1).collect(),
             style: SeriesStyle::Line,

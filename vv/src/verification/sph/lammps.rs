@@ -108,17 +108,19 @@ impl Outputs {
         self.results.levels.iter().find(|l| l.label == label)
     }
 
-    /// One line naming LAMMPS's version and the outputs' making.
+    /// `LAMMPS <version>`.
+    pub fn code(&self) -> String {
+        match self.provenance.versions.get("lammps") {
+            Some(v) => format!("LAMMPS {v}"),
+            None => "LAMMPS".into(),
+        }
+    }
+
+    /// The code, and where and when its outputs were made.
     pub fn provenance_line(&self) -> String {
-        let versions: Vec<String> = self
-            .provenance
-            .versions
-            .iter()
-            .map(|(k, v)| format!("{k} {v}"))
-            .collect();
         format!(
-            "LAMMPS ({}), outputs {} of {}, made by `{}`",
-            versions.join(", "),
+            "{} (outputs {} of {}, by `{}`)",
+            self.code(),
             self.shown,
             self.provenance.date,
             self.provenance.command
@@ -229,7 +231,7 @@ impl Outputs {
         let plot = super::channel::profile_plot(setup, s, Some(("LAMMPS", &profiles)));
         Ok((
             Study {
-                name: format!("against the series, ours and {}", self.provenance_line()),
+                name: "ours and LAMMPS against the series".into(),
                 levels,
                 orders,
                 gci: vec![],
@@ -331,6 +333,17 @@ pub fn level(
 
 /// Steps of one `vv bench` repetition, for both codes.
 pub const BENCH_STEPS: usize = 200;
+
+/// The steps `vv bench` times for `case`: `BENCH_STEPS` for the SPH kinds
+/// LAMMPS runs, none for the others.
+pub fn bench_steps(case: &Case) -> Option<usize> {
+    use crate::case::CaseKind;
+    matches!(
+        case.file.kind,
+        CaseKind::SphPoiseuille | CaseKind::SphDamBreak
+    )
+    .then_some(BENCH_STEPS)
+}
 
 /// Writes the LAMMPS problem of an SPH case under `out`: every level's
 /// particles at rest, the fixed time step, the steps to the end and to

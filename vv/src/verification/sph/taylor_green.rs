@@ -537,10 +537,10 @@ mod tests {
                     (p(0.0, delta) - p(0.0, -delta)) / (2.0 * delta),
                 ];
                 assert!((d(0, 0) + d(1, 1)).abs() < 1e-6 * k * u, "∇·u at {x:?}");
-                for a in 0..2 {
+                for (a, dp) in grad_p.iter().enumerate() {
                     let dudt = (at(0.0, 0.0, delta)[a] - at(0.0, 0.0, -delta)[a]) / (2.0 * delta);
-                    let residual = dudt + v[0] * d(a, 0) + v[1] * d(a, 1) + grad_p[a] / rho0
-                        - nu * laplacian(a);
+                    let residual =
+                        dudt + v[0] * d(a, 0) + v[1] * d(a, 1) + dp / rho0 - nu * laplacian(a);
                     assert!(
                         residual.abs() < 1e-6 * k * u * u,
                         "component {a} at {x:?}, t = {t}: {residual:e}"

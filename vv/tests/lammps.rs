@@ -1,0 +1,145 @@
+//! LAMMPS itself, where it is installed: the driver still reproduces the
+//! committed Poiseuille outputs on the coarsest level, from particles
+//! freshly written by `vv export`, and `vv bench` times both codes on the
+//! same particles and steps.
+//!
+//! These tests need LAMMPS with its SPH package in `reference/lammps/.venv`
+//! (`reference/lammps/regenerate.sh` installs it from PyPI). Without it they
+//! say so and pass, unless `VV_REQUIRE_LAMMPS=1` is set, as `.ci/run` sets
+//! it after installing LAMMPS: there a missing or broken LAMMPS fails the
+//! build.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn venv() -> PathBuf {
+    root().join("reference/lammps/.venv")
+}
+
+fn lammps() -> bool {
+    let ok = venv().join("bin/lmp").is_file() && venv().join("bin/python").is_file();
+    if !ok {
+        assert!(
+            std::env::var_os("VV_REQUIRE_LAMMPS").is_none(),
+            "VV_REQUIRE_LAMMPS is set but reference/lammps/.venv has no LAMMPS"
+        );
+        eprintln!(
+            "skipped: no LAMMPS in reference/lammps/.venv (run reference/lammps/regenerate.sh; set VV_REQUIRE_LAMMPS=1 to make this an error)"
+        );
+    }
+    ok
+}
+
+fn vv(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_vv"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("vv runs")
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn profiles(results: &Value, label: &str) -> Vec<Vec<f64>> {
+    results["levels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["label"] == label)
+        .unwrap()["profiles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            p["value"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+/// The driver on Poiseuille's N = 8 particles, exported afresh, gives the
+/// committed profiles to 1e-9 of the velocity scale U = 1.25e-5 m/s (2 MPI
+/// ranks sum forces in a fixed order; the tolerance admits a different
+/// rank split's rounding, and fails any change of input or physics, which
+/// moves the profiles by percents).
+#[test]
+fn the_driver_reproduces_the_committed_poiseuille_outputs() {
+    if !lammps() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let export = vv(&["export", "cases/sph/poiseuille.toml", "--out", out]);
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    let run = Command::new(venv().join("bin/python"))
+        .current_dir(root())
+        .args(["reference/lammps/sph_lammps.py", out, "--level", "8"])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let fresh = profiles(&json(&dir.path().join("results.json")), "8");
+    let committed = profiles(
+        &json(&root().join("reference/lammps/poiseuille/results.json")),
+        "8",
+    );
+    assert_eq!(fresh.len(), committed.len());
+    for (a, b) in fresh.iter().zip(&committed) {
+        for (u, v) in a.iter().zip(b) {
+            assert!((u - v).abs() < 1e-9 * 1.25e-5, "{u} against {v}");
+        }
+    }
+}
+
+/// `vv bench` on the dam break: both codes run every bench level on the
+/// same particles for the same steps, and the report gives particle-steps
+/// per second for both and their ratio.
+#[test]
+fn bench_times_both_codes_on_the_same_particles() {
+    if !lammps() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let bench = vv(&[
+        "bench",
+        "cases/sph/dam-break.toml",
+        "--repetitions",
+        "1",
+        "--out",
+        out,
+    ]);
+    assert!(
+        bench.status.success(),
+        "{}",
+        String::from_utf8_lossy(&bench.stderr)
+    );
+    let report = std::fs::read_to_string(dir.path().join("bench.md")).unwrap();
+    assert!(report.contains("particle-steps per second"), "{report}");
+    let results = json(&dir.path().join("bench.json"));
+    let levels = results[0]["bench"]["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 3, "{results:#}");
+    for l in levels {
+        assert_eq!(l["dofs"], l["external_dofs"], "same particles: {l:#}");
+        assert_eq!(l["steps"], 200);
+        assert!(l["theirs"]["solve_s"].as_f64().unwrap() > 0.0);
+    }
+}
