@@ -89,8 +89,35 @@ impl Kernel {
 
     /// dW/dr (r, h) [1/m^(d+1)], ≤ 0.
     pub fn gradient(self, dim: Dimension, r: f64, h: f64) -> f64 {
-        let d = dim as i32;
-        self.normalisation(dim) / h.powi(d + 1) * self.shape(dim, r / h).1
+        self.at(dim, h).gradient(r)
+    }
+
+    /// The kernel at fixed h and dimension, its constants computed once:
+    /// the form a step evaluates for every pair.
+    pub fn at(self, dim: Dimension, h: f64) -> Radial {
+        Radial {
+            kernel: self,
+            dim,
+            inverse_h: 1.0 / h,
+            gradient_scale: self.normalisation(dim) / h.powi(dim as i32 + 1),
+        }
+    }
+}
+
+/// A kernel at fixed h (`Kernel::at`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Radial {
+    kernel: Kernel,
+    dim: Dimension,
+    inverse_h: f64,
+    gradient_scale: f64,
+}
+
+impl Radial {
+    /// dW/dr at r [1/m^(d+1)], ≤ 0.
+    #[inline]
+    pub fn gradient(&self, r: f64) -> f64 {
+        self.gradient_scale * self.kernel.shape(self.dim, r * self.inverse_h).1
     }
 }
 

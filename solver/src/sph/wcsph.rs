@@ -306,12 +306,10 @@ impl Fluid {
         if state.neighbour_list.radius() != support {
             state.neighbour_list = VerletList::new(support, self.skin());
         }
-        let (kernel, dim, h) = (self.kernel, self.dimension, self.smoothing_length);
+        let kernel = self.kernel.at(self.dimension, self.smoothing_length);
         state
             .neighbour_list
-            .refresh(&position, &self.domain, &wanted, &|r| {
-                kernel.gradient(dim, r, h) / r
-            });
+            .refresh(&position, &self.domain, &wanted, &|r| kernel.gradient(r) / r);
         let list = &state.neighbour_list;
         let mut assembly = self.assemble(
             state,
