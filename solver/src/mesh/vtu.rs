@@ -783,6 +783,43 @@ mod tests {
         assert_eq!(binary_array(&xml, "types", true).1, [VTK_TETRA; 8192]);
     }
 
+    /// Particles as vertex cells: the points and a field read back bit
+    /// for bit, one cell per point of type 1 with offsets 1, 2, …
+    #[test]
+    fn writes_points_as_vertex_cells() {
+        let points = [[0.1, 0.2, 0.0], [1.5, -0.25, 0.0], [3.0, 1e-3, 0.0]];
+        let pressure = [1.0e5, -3.5, 1e-300];
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("particles.vtu");
+        let field = VtuField {
+            name: "pressure",
+            components: 1,
+            values: &pressure,
+        };
+        write_points_vtu(&path, &points, &[field]).unwrap();
+        let xml = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            xml.contains(r#"NumberOfPoints="3" NumberOfCells="3""#),
+            "{xml}"
+        );
+        let coordinates = le_f64(&binary_array(&xml, "Points", true).1);
+        assert_eq!(coordinates, points.as_flattened());
+        assert_eq!(le_f64(&binary_array(&xml, "pressure", true).1), pressure);
+        assert_eq!(
+            le_i64(&binary_array(&xml, "connectivity", true).1),
+            [0, 1, 2]
+        );
+        assert_eq!(le_i64(&binary_array(&xml, "offsets", true).1), [1, 2, 3]);
+        assert_eq!(binary_array(&xml, "types", true).1, [VTK_VERTEX; 3]);
+        let short = VtuField {
+            name: "pressure",
+            components: 1,
+            values: &pressure[..2],
+        };
+        let error = write_points_vtu(&path, &points, &[short]).unwrap_err();
+        assert!(error.to_string().contains("pressure"), "{error}");
+    }
+
     #[test]
     fn writes_without_fields() {
         let dir = tempfile::tempdir().unwrap();

@@ -309,7 +309,9 @@ impl Fluid {
         let kernel = self.kernel.at(self.dimension, self.smoothing_length);
         state
             .neighbour_list
-            .refresh(&position, &self.domain, &wanted, &|r| kernel.gradient(r) / r);
+            .refresh(&position, &self.domain, &wanted, &|r| {
+                kernel.gradient(r) / r
+            });
         let list = &state.neighbour_list;
         let mut assembly = self.assemble(
             state,
