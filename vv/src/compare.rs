@@ -72,7 +72,7 @@ pub fn judge(
                     })?;
                     Reference {
                         value,
-                        kind: "analytic".into(),
+                        kind: m.reference_kind.into(),
                         source: format!("{}; {how}", e.source),
                     }
                 }

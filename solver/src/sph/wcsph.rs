@@ -389,18 +389,18 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
-    /// A periodic shear wave v_x = U sin(k y) in a viscous fluid decays as
-    /// exp(−ν k² t) (the Navier–Stokes solution: the nonlinear term
-    /// vanishes for a parallel flow). Its kinetic energy decays at 2νk²;
-    /// on 32² particles, h = 1.3Δ, Mach 0.1, over half an e-folding time
-    /// (62 steps), the SPH decay rate is 0.15 % below it. 1 % holds the
-    /// viscous operator's error on this lattice (0.5 %, see `operators`)
-    /// and fails a viscosity off by a factor or a first-order leak.
-    #[test]
-    fn a_periodic_shear_wave_decays_at_the_viscous_rate() {
-        let (n, length, rho0, nu, u) = (32usize, 1.0, 1000.0, 1e-2, 1e-2);
+    /// The kinetic-energy decay rate of a periodic shear wave
+    /// v_x = U sin(k y) on a lattice of n particles per side in `dim`
+    /// dimensions (h = 1.3Δ, Mach 0.1, over half an e-folding time), and
+    /// the Navier–Stokes rate 2νk² (the nonlinear term vanishes for a
+    /// parallel flow).
+    fn shear_wave_decay(dim: Dimension, n: usize) -> (f64, f64, usize) {
+        let (length, rho0, nu, u) = (1.0, 1000.0, 1e-2, 1e-2);
         let spacing = length / n as f64;
+        let d = dim as usize;
         let c0 = 10.0 * u;
+        let mut periodic = [false; 3];
+        periodic[..d].fill(true);
         let fluid = Fluid {
             eos: Eos::Tait {
                 density: rho0,
@@ -413,23 +413,24 @@ mod tests {
             density_diffusion: 0.0,
             free_surface: false,
             kernel: Kernel::CubicSpline,
-            dimension: Dimension::Two,
+            dimension: dim,
             smoothing_length: 1.3 * spacing,
             domain: Domain {
                 origin: [0.0; 3],
-                lengths: [length, length, 1.0],
-                periodic: [true, true, false],
+                lengths: [length; 3],
+                periodic,
             },
             body_force: [0.0; 3],
         };
         let k = 2.0 * PI / length;
-        let position: Vec<[f64; 3]> = (0..n * n)
+        let count = n.pow(d as u32);
+        let position: Vec<[f64; 3]> = (0..count)
             .map(|p| {
-                [
-                    ((p % n) as f64 + 0.5) * spacing,
-                    ((p / n) as f64 + 0.5) * spacing,
-                    0.0,
-                ]
+                let mut x = [0.0; 3];
+                for (a, c) in x.iter_mut().enumerate().take(d) {
+                    *c = ((p / n.pow(a as u32)) % n) as f64 * spacing + 0.5 * spacing;
+                }
+                x
             })
             .collect();
         let velocity = position
@@ -439,8 +440,8 @@ mod tests {
         let mut state = State {
             time: 0.0,
             velocity,
-            density: vec![rho0; n * n],
-            mass: vec![rho0 * spacing * spacing; n * n],
+            density: vec![rho0; count],
+            mass: vec![rho0 * spacing.powi(d as i32); count],
             position,
             walls: Walls::default(),
             neighbour_list: Default::default(),
@@ -449,7 +450,7 @@ mod tests {
             s.velocity
                 .iter()
                 .zip(&s.mass)
-                .map(|(v, m)| 0.5 * m * (v[0] * v[0] + v[1] * v[1]))
+                .map(|(v, m)| 0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]))
                 .sum()
         };
         let e0 = energy(&state);
@@ -461,15 +462,41 @@ mod tests {
             fluid.step(step, &mut state, left).unwrap();
         }
         let rate = -(energy(&state) / e0).ln() / state.time;
-        let exact = 2.0 * nu * k * k;
+        (rate, 2.0 * nu * k * k, step)
+    }
+
+    /// On 32² particles the SPH decay rate is 0.15 % below 2νk² (62
+    /// steps). 1 % holds the viscous operator's error on this lattice
+    /// (0.5 %, see `operators`) and fails a viscosity off by a factor or a
+    /// first-order leak.
+    #[test]
+    fn a_periodic_shear_wave_decays_at_the_viscous_rate() {
+        let (rate, exact, steps) = shear_wave_decay(Dimension::Two, 32);
         assert!(
             (rate / exact - 1.0).abs() < 0.01,
-            "rate {rate}, exact {exact}, {step} steps"
+            "rate {rate}, exact {exact}, {steps} steps"
         );
     }
 
-    /// A non-finite velocity, or a density far from ρ0, stops the step
-    /// with an error naming the particle, the quantity and the step.
+    /// The same code path in 3-D (kernel normalisation, neighbours across
+    /// three periodic axes, the mass ρ0Δ³): on 16³ particles the rate is
+    /// 1.9 % below 2νk² (12³: 2.3 %). That is the lattice error of Morris's
+    /// operator at h = 1.3Δ in 3-D, which a finer lattice at the same h/Δ
+    /// does not remove (in 2-D the same sums are exact to 1e-4, see
+    /// `neighbours`). 3 % holds it; a 2-D normalisation (×1.4) or a
+    /// missing third axis of neighbours fails it.
+    #[test]
+    fn the_shear_wave_decays_at_the_viscous_rate_in_three_dimensions() {
+        let (rate, exact, steps) = shear_wave_decay(Dimension::Three, 16);
+        assert!(
+            (rate / exact - 1.0).abs() < 0.03,
+            "rate {rate}, exact {exact}, {steps} steps"
+        );
+    }
+
+    /// A non-finite velocity, a density far from ρ0, or a particle leaving
+    /// the domain stops the step with an error naming the particle, the
+    /// quantity and the step.
     #[test]
     fn broken_states_are_reported_with_their_particle_and_step() {
         let fluid = Fluid {
@@ -518,7 +545,7 @@ mod tests {
             ),
             "{error}"
         );
-        let mut thin = state;
+        let mut thin = state.clone();
         thin.density[2] = 400.0;
         let error = fluid.step(3, &mut thin, 1e-6).unwrap_err();
         assert!(
@@ -533,5 +560,22 @@ mod tests {
             "{error}"
         );
         assert!(error.to_string().contains("weakly compressible"));
+        // Leaving the domain across its one bounded axis, z ∈ [0, 1] m.
+        let mut escaping = state;
+        escaping.velocity[0][2] = -1.0;
+        let error = fluid.step(9, &mut escaping, 1e-3).unwrap_err();
+        assert!(
+            matches!(
+                error,
+                SphError::Lost {
+                    step: 9,
+                    particle: 0,
+                    axis: 2,
+                    ..
+                }
+            ),
+            "{error}"
+        );
+        assert!(error.to_string().contains("passed through a wall"));
     }
 }

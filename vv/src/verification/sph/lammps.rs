@@ -180,7 +180,7 @@ impl Outputs {
                 h: spacing,
                 nodes: s.particles,
                 elements: 0,
-                dofs: theirs.particles,
+                dofs: s.particles,
                 errors: BTreeMap::from([
                     ("ours".to_string(), ours),
                     ("LAMMPS".to_string(), lammps),
@@ -195,9 +195,12 @@ impl Outputs {
                         wall_row(theirs_end, t_end),
                     ),
                 ]),
+                // Ours: LAMMPS's timings are `vv bench`'s to compare.
                 effort: Effort {
-                    linear_solver: "LAMMPS fix sph".into(),
-                    iterations: Some(theirs.steps),
+                    linear_solver: "explicit (symplectic Euler)".into(),
+                    iterations: Some(s.marched.steps),
+                    total_s: s.marched.wall_s,
+                    solve_s: s.marched.wall_s,
                     ..Effort::default()
                 },
             });
@@ -209,7 +212,8 @@ impl Outputs {
         let mut orders = Vec::new();
         if levels.len() >= 2 {
             let e: Vec<f64> = levels.iter().map(|l| l.errors["LAMMPS"]).collect();
-            orders.push(record_order(m, "lammps.profile", 2.0, &h, &e)?);
+            // LAMMPS's walls slip: first order (see the module header).
+            orders.push(record_order(m, "lammps.profile", 1.0, &h, &e)?);
         }
         m.insert(
             "lammps.profile.max_error".into(),
