@@ -4,7 +4,7 @@
 
 use crate::case::{CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::OrderFit;
+use crate::results::{Level, OrderFit};
 use crate::units::{Dimension, parse_quantity};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -47,6 +47,34 @@ impl Fields<'_> {
         ))
     }
 
+    /// A finite quantity of dimension `dimension` that `accept` admits,
+    /// `expected` naming what it admits in the error.
+    fn quantity(
+        &self,
+        s: &Spanned<String>,
+        field: &str,
+        dimension: Dimension,
+        accept: fn(f64) -> bool,
+        expected: &str,
+    ) -> Result<f64, CaseError> {
+        let value = match parse_quantity(s.get_ref(), dimension) {
+            Ok(v) => v,
+            Err(e) => return self.error(Some(s.span()), field, e.to_string()),
+        };
+        if !(value.is_finite() && accept(value)) {
+            return self.error(
+                Some(s.span()),
+                field,
+                format!(
+                    "expected {expected} ({}), found {:?}",
+                    dimension.describe(),
+                    s.get_ref()
+                ),
+            );
+        }
+        Ok(value)
+    }
+
     /// A positive, finite quantity of dimension `dimension`.
     pub fn positive(
         &self,
@@ -54,22 +82,7 @@ impl Fields<'_> {
         field: &str,
         dimension: Dimension,
     ) -> Result<f64, CaseError> {
-        let value = match parse_quantity(s.get_ref(), dimension) {
-            Ok(v) => v,
-            Err(e) => return self.error(Some(s.span()), field, e.to_string()),
-        };
-        if !(value > 0.0 && value.is_finite()) {
-            return self.error(
-                Some(s.span()),
-                field,
-                format!(
-                    "expected a positive quantity ({}), found {:?}",
-                    dimension.describe(),
-                    s.get_ref()
-                ),
-            );
-        }
-        Ok(value)
+        self.quantity(s, field, dimension, |v| v > 0.0, "a positive quantity")
     }
 
     /// A non-negative, finite quantity of dimension `dimension` (zero
@@ -80,22 +93,13 @@ impl Fields<'_> {
         field: &str,
         dimension: Dimension,
     ) -> Result<f64, CaseError> {
-        let value = match parse_quantity(s.get_ref(), dimension) {
-            Ok(v) => v,
-            Err(e) => return self.error(Some(s.span()), field, e.to_string()),
-        };
-        if !(value >= 0.0 && value.is_finite()) {
-            return self.error(
-                Some(s.span()),
-                field,
-                format!(
-                    "expected a quantity of zero or more ({}), found {:?}",
-                    dimension.describe(),
-                    s.get_ref()
-                ),
-            );
-        }
-        Ok(value)
+        self.quantity(
+            s,
+            field,
+            dimension,
+            |v| v >= 0.0,
+            "a quantity of zero or more",
+        )
     }
 
     /// A tube's inner and outer radii and length, a < b.
@@ -150,6 +154,29 @@ impl Fields<'_> {
             );
         }
         Ok(v)
+    }
+
+    /// Particle counts of a study's levels: `levels` or more, increasing,
+    /// each in `[low, high]`; `what` says what they count.
+    pub fn resolutions(
+        &self,
+        s: &Spanned<Vec<usize>>,
+        levels: usize,
+        (low, high): (usize, usize),
+        what: &str,
+    ) -> Result<Vec<usize>, CaseError> {
+        let n = s.get_ref().clone();
+        if n.len() < levels
+            || n.windows(2).any(|w| w[1] <= w[0])
+            || n.iter().any(|c| !(low..=high).contains(c))
+        {
+            return self.error(
+                Some(s.span()),
+                "resolutions",
+                format!("expected {levels} or more increasing particle counts {what}, from {low} to {high}, found {n:?}"),
+            );
+        }
+        Ok(n)
     }
 
     /// A count in `[low, high]`.
@@ -224,4 +251,16 @@ pub(crate) fn record_order(
         measured(fit.least_squares, "1", None, "theory"),
     );
     Ok(fit)
+}
+
+/// `record_order` of the error `name` of a study's levels against their h.
+pub(crate) fn record_level_order(
+    m: &mut BTreeMap<String, Measured>,
+    levels: &[Level],
+    name: &str,
+    expected: f64,
+) -> Result<OrderFit, String> {
+    let h: Vec<f64> = levels.iter().map(|l| l.h).collect();
+    let e: Vec<f64> = levels.iter().map(|l| l.errors[name]).collect();
+    record_order(m, name, expected, &h, &e)
 }

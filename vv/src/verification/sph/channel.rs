@@ -26,10 +26,10 @@ use super::{
 };
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Artifact, Effort, Level, Plot, PlotSeries, SeriesStyle, Study};
+use crate::results::{Artifact, Level, Plot, PlotSeries, SeriesStyle, Study};
 use crate::run::Outcome;
 use crate::units::Dimension;
-use crate::verification::fields::{measured, own_table, record_order};
+use crate::verification::fields::{measured, own_table, record_level_order};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -82,17 +82,7 @@ pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseEr
     )?;
     let fluid = fluid_params(path, source, file)?;
     let width = f.positive(&spec.width, "width", Dimension::LENGTH)?;
-    let resolutions = spec.resolutions.get_ref().clone();
-    if resolutions.len() < 3
-        || resolutions.windows(2).any(|w| w[1] <= w[0])
-        || resolutions.iter().any(|&n| !(4..=256).contains(&n))
-    {
-        return f.error(
-            Some(spec.resolutions.span()),
-            "resolutions",
-            format!("expected three or more increasing particle counts across the channel, from 4 to 256, found {resolutions:?}"),
-        );
-    }
+    let resolutions = f.resolutions(&spec.resolutions, 3, (4, 256), "across the channel")?;
     let poiseuille = file.kind == crate::case::CaseKind::SphPoiseuille;
     let drive = match (poiseuille, &spec.body_force, &spec.wall_velocity) {
         (true, Some(force), None) => {
@@ -357,20 +347,12 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
                 "throughput_particle_steps_per_s".to_string(),
                 s.marched.throughput(s.particles),
             )]),
-            effort: Effort {
-                linear_solver: "explicit (symplectic Euler)".into(),
-                iterations: Some(s.marched.steps),
-                total_s: s.marched.wall_s,
-                solve_s: s.marched.wall_s,
-                ..Effort::default()
-            },
+            effort: s.marched.effort(),
         });
         solved.push(s);
     }
-    let h: Vec<f64> = levels.iter().map(|l| l.h).collect();
-    let e: Vec<f64> = levels.iter().map(|l| l.errors["profile"]).collect();
     let mut m: BTreeMap<String, Measured> = BTreeMap::new();
-    let orders = vec![record_order(&mut m, "profile", 2.0, &h, &e).map_err(fail)?];
+    let orders = vec![record_level_order(&mut m, &levels, "profile", 2.0).map_err(fail)?];
     let finest = solved.last().expect("levels");
     let end = *setup.times.last().expect("times");
     // At the end the flow is (nearly) steady: the centre probe's velocity.

@@ -20,10 +20,10 @@ use super::{
 };
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Effort, Level, Plot, PlotSeries, SeriesStyle, Study};
+use crate::results::{Level, Plot, PlotSeries, SeriesStyle, Study};
 use crate::run::Outcome;
 use crate::units::Dimension;
-use crate::verification::fields::{measured, own_table, record_order};
+use crate::verification::fields::{measured, own_table, record_level_order};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -70,17 +70,7 @@ pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseEr
     let fluid = fluid_params(path, source, file)?;
     let depth = f.positive(&spec.depth, "depth", Dimension::LENGTH)?;
     let width = f.positive(&spec.width, "width", Dimension::LENGTH)?;
-    let resolutions = spec.resolutions.get_ref().clone();
-    if resolutions.len() < 2
-        || resolutions.windows(2).any(|w| w[1] <= w[0])
-        || resolutions.iter().any(|&n| !(8..=200).contains(&n))
-    {
-        return f.error(
-            Some(spec.resolutions.span()),
-            "resolutions",
-            format!("expected two or more increasing particle counts over the depth, from 8 to 200, found {resolutions:?}"),
-        );
-    }
+    let resolutions = f.resolutions(&spec.resolutions, 2, (8, 200), "over the depth")?;
     // The periodic cell must hold the support on the coarsest level.
     if width < 4.0 * fluid.smoothing_ratio * depth / resolutions[0] as f64 {
         return f.error(
@@ -210,20 +200,12 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
             dofs: s.particles,
             errors: BTreeMap::from([("pressure".to_string(), error)]),
             scalars: BTreeMap::from([("speed_max".to_string(), stillness)]),
-            effort: Effort {
-                linear_solver: "explicit (symplectic Euler)".into(),
-                iterations: Some(s.marched.steps),
-                total_s: s.marched.wall_s,
-                solve_s: s.marched.wall_s,
-                ..Effort::default()
-            },
+            effort: s.marched.effort(),
         });
         solved.push(s);
     }
-    let h: Vec<f64> = levels.iter().map(|l| l.h).collect();
-    let e: Vec<f64> = levels.iter().map(|l| l.errors["pressure"]).collect();
     let mut m: BTreeMap<String, Measured> = BTreeMap::new();
-    let orders = vec![record_order(&mut m, "pressure", 1.0, &h, &e).map_err(fail)?];
+    let orders = vec![record_level_order(&mut m, &levels, "pressure", 1.0).map_err(fail)?];
     let finest = solved.last().expect("levels");
     let last = levels.last().expect("levels");
     m.insert(

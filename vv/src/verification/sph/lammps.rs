@@ -21,7 +21,7 @@ use super::channel::{Setup as ChannelSetup, Solved as ChannelSolved};
 use crate::case::{Case, ExternalCode};
 use crate::compare::Measured;
 use crate::external::Provenance;
-use crate::results::{Effort, Level, Plot, Study};
+use crate::results::{Level, Plot, Study};
 use crate::verification::fields::{measured, record_order};
 use serde::Deserialize;
 use serde_json::json;
@@ -196,13 +196,7 @@ impl Outputs {
                     ),
                 ]),
                 // Ours: LAMMPS's timings are `vv bench`'s to compare.
-                effort: Effort {
-                    linear_solver: "explicit (symplectic Euler)".into(),
-                    iterations: Some(s.marched.steps),
-                    total_s: s.marched.wall_s,
-                    solve_s: s.marched.wall_s,
-                    ..Effort::default()
-                },
+                effort: s.marched.effort(),
             });
             last = Some((s, theirs, ours, lammps, wall_row(theirs_end, t_end)));
         }
@@ -349,117 +343,133 @@ pub fn bench_steps(case: &Case) -> Option<usize> {
     .then_some(BENCH_STEPS)
 }
 
-/// Writes the LAMMPS problem of an SPH case under `out`: every level's
-/// particles at rest, the fixed time step, the steps to the end and to
-/// each output.
-pub fn export(case: &Case, out: &Path) -> Result<(), String> {
+/// One level of an SPH case as LAMMPS runs it: the particles at rest, the
+/// fixed time step, and the times of the outputs (the last the end).
+struct Run {
+    label: String,
+    spacing: f64,
+    fluid: Fluid,
+    state: State,
+    time_step: f64,
+    outputs: Vec<f64>,
+}
+
+/// The kind's name and reduction in `problem.json`, and the levels LAMMPS
+/// runs, of an SPH case it has a problem for.
+fn runs(case: &Case) -> Result<(&'static str, serde_json::Value, Vec<Run>), String> {
     use crate::case::CaseKind;
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let err = |e: crate::case::CaseError| e.to_string();
-    let steps_to = |t: f64, dt: f64| (t / dt).round() as usize;
-    let (kind, reduce, mut levels, mut fluid) = match case.file.kind {
+    let run = |n: usize, spacing, (fluid, state), time_step, outputs| Run {
+        label: n.to_string(),
+        spacing,
+        fluid,
+        state,
+        time_step,
+        outputs,
+    };
+    match case.file.kind {
         CaseKind::SphPoiseuille => {
             let setup = super::channel::setup(&case.path, &case.source, &case.file).map_err(err)?;
-            let mut levels = Vec::new();
-            let mut last = None;
-            for &n in &setup.resolutions {
-                let (fluid, state) = setup.initial(n);
-                let dt = setup.time_step(n);
-                let outputs: Vec<usize> = setup.times.iter().map(|&t| steps_to(t, dt)).collect();
-                let steps = *outputs.last().expect("times");
-                levels.push(level(
-                    out,
-                    &n.to_string(),
-                    setup.spacing(n),
-                    &fluid,
-                    &state,
-                    dt,
-                    steps,
-                    &outputs,
-                    BENCH_STEPS,
-                )?);
-                last = Some(fluid);
-            }
-            (
+            let runs = setup
+                .resolutions
+                .iter()
+                .map(|&n| {
+                    let initial = setup.initial(n);
+                    run(
+                        n,
+                        setup.spacing(n),
+                        initial,
+                        setup.time_step(n),
+                        setup.times.clone(),
+                    )
+                })
+                .collect();
+            Ok((
                 "sph-poiseuille",
                 json!({"profile": {"axis": 1, "component": 0}}),
-                levels,
-                last,
-            )
+                runs,
+            ))
         }
         CaseKind::SphDamBreak => {
             let setup =
                 super::dam_break::setup(&case.path, &case.source, &case.file).map_err(err)?;
-            let mut levels = Vec::new();
-            let mut last = None;
-            for n in setup.levels() {
-                let (fluid, state) = setup.initial(n);
-                let dt = setup.time_step(n);
-                let outputs: Vec<usize> = super::dam_break::sample_times(&setup)
-                    .iter()
-                    .map(|&t| steps_to(t, dt))
-                    .collect();
-                let steps = *outputs.last().expect("samples");
-                levels.push(level(
-                    out,
-                    &n.to_string(),
-                    setup.spacing(n),
-                    &fluid,
-                    &state,
-                    dt,
-                    steps,
-                    &outputs,
-                    BENCH_STEPS,
-                )?);
-                last = Some(fluid);
-            }
-            (
+            let times = super::dam_break::sample_times(&setup);
+            let runs = setup
+                .levels()
+                .into_iter()
+                .map(|n| {
+                    let initial = setup.initial(n);
+                    run(
+                        n,
+                        setup.spacing(n),
+                        initial,
+                        setup.time_step(n),
+                        times.clone(),
+                    )
+                })
+                .collect();
+            Ok((
                 "sph-dam-break",
                 json!({"front": {"axis": 0, "floor": 0.0}}),
-                levels,
-                last,
-            )
+                runs,
+            ))
         }
-        other => {
-            return Err(format!(
-                "{}: a {} case has no LAMMPS problem to export",
-                case.path.display(),
-                other.as_str()
-            ));
-        }
-    };
-    let fluid = fluid.take().ok_or("no levels")?;
-    let problem = problem(case, kind, &fluid, reduce, std::mem::take(&mut levels));
-    crate::export::write_problem(out, &problem)
+        other => Err(format!(
+            "{}: a {} case has no LAMMPS problem",
+            case.path.display(),
+            other.as_str()
+        )),
+    }
+}
+
+/// Writes the LAMMPS problem of an SPH case under `out`: every level's
+/// particles at rest, the fixed time step, the steps to the end and to
+/// each output.
+pub fn export(case: &Case, out: &Path) -> Result<(), String> {
+    let (kind, reduce, runs) = runs(case)?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut levels = Vec::new();
+    for r in &runs {
+        let outputs: Vec<usize> = r
+            .outputs
+            .iter()
+            .map(|&t| (t / r.time_step).round() as usize)
+            .collect();
+        let steps = *outputs.last().expect("an end");
+        levels.push(level(
+            out,
+            &r.label,
+            r.spacing,
+            &r.fluid,
+            &r.state,
+            r.time_step,
+            steps,
+            &outputs,
+            BENCH_STEPS,
+        )?);
+    }
+    let fluid = &runs.first().ok_or("no levels")?.fluid;
+    crate::export::write_problem(out, &problem(case, kind, fluid, reduce, levels))
 }
 
 /// `vv bench-worker` for an SPH case: level `label`'s particles at rest,
 /// advanced `BENCH_STEPS` steps of the exported time step; returns the
 /// particle count, the set-up time and the steps' time [s].
 pub fn bench_level(case: &Case, label: &str) -> Result<(usize, f64, f64), String> {
-    use crate::case::CaseKind;
     let start = std::time::Instant::now();
-    let err = |e: crate::case::CaseError| e.to_string();
-    let n: usize = label
-        .parse()
-        .map_err(|_| format!("{}: no level {label:?}", case.path.display()))?;
-    let (fluid, mut state, dt) = match case.file.kind {
-        CaseKind::SphPoiseuille => {
-            let setup = super::channel::setup(&case.path, &case.source, &case.file).map_err(err)?;
-            let (f, s) = setup.initial(n);
-            (f, s, setup.time_step(n))
-        }
-        CaseKind::SphDamBreak => {
-            let setup =
-                super::dam_break::setup(&case.path, &case.source, &case.file).map_err(err)?;
-            let (f, s) = setup.initial(n);
-            (f, s, setup.time_step(n))
-        }
-        other => return Err(format!("a {} case has no LAMMPS bench", other.as_str())),
-    };
+    let (_, _, runs) = runs(case)?;
+    let Run {
+        fluid,
+        mut state,
+        time_step,
+        ..
+    } = runs
+        .into_iter()
+        .find(|r| r.label == label)
+        .ok_or_else(|| format!("{}: no level {label:?}", case.path.display()))?;
     let particles = state.position.len() + state.walls.len();
     let setup_s = start.elapsed().as_secs_f64();
-    let solve_s =
-        super::bench_steps(&fluid, &mut state, BENCH_STEPS, dt).map_err(|e| e.to_string())?;
+    let solve_s = super::bench_steps(&fluid, &mut state, BENCH_STEPS, time_step)
+        .map_err(|e| e.to_string())?;
     Ok((particles, setup_s, solve_s))
 }

@@ -13,7 +13,7 @@ pub mod lammps;
 pub mod taylor_green;
 
 use crate::case::{Case, CaseError, CaseFile};
-use crate::results::Artifact;
+use crate::results::{Artifact, Effort};
 use crate::units::Dimension;
 use crate::verification::fields::Fields;
 use serde::Deserialize;
@@ -278,6 +278,17 @@ impl Marched {
     /// Fluid and wall particles advanced per second of wall time.
     pub fn throughput(&self, particles: usize) -> f64 {
         (particles * self.steps) as f64 / self.wall_s
+    }
+
+    /// The march as a level's effort: steps, and their wall time.
+    pub fn effort(&self) -> Effort {
+        Effort {
+            linear_solver: "explicit (symplectic Euler)".into(),
+            iterations: Some(self.steps),
+            total_s: self.wall_s,
+            solve_s: self.wall_s,
+            ..Effort::default()
+        }
     }
 }
 

@@ -52,10 +52,10 @@
 use super::{FluidParams, Marched, Snapshot, fluid_params, lattice, march, write_series};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
-use crate::results::{Effort, Level, Plot, PlotSeries, SeriesStyle, Study};
+use crate::results::{Level, Plot, PlotSeries, SeriesStyle, Study};
 use crate::run::Outcome;
 use crate::units::Dimension;
-use crate::verification::fields::{measured, own_table, record_order};
+use crate::verification::fields::{measured, own_table, record_level_order};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -100,17 +100,7 @@ pub fn setup(path: &Path, source: &str, file: &CaseFile) -> Result<Setup, CaseEr
     let fluid = fluid_params(path, source, file)?;
     let side = f.positive(&spec.side, "side", Dimension::LENGTH)?;
     let velocity = f.positive(&spec.velocity, "velocity", Dimension::VELOCITY)?;
-    let resolutions = spec.resolutions.get_ref().clone();
-    if resolutions.len() < 3
-        || resolutions.windows(2).any(|w| w[1] <= w[0])
-        || resolutions.iter().any(|&n| !(8..=256).contains(&n))
-    {
-        return f.error(
-            Some(spec.resolutions.span()),
-            "resolutions",
-            format!("expected three or more increasing particle counts along a side, from 8 to 256, found {resolutions:?}"),
-        );
-    }
+    let resolutions = f.resolutions(&spec.resolutions, 3, (8, 256), "along a side")?;
     let end = f.positive(&spec.end_time, "end_time", Dimension::TIME)?;
     if fluid.viscosity <= 0.0 {
         return Err(CaseError::new(
@@ -332,20 +322,12 @@ pub fn run(case: &Case, out_dir: &Path, progress: &dyn Fn(&str)) -> Result<Outco
                     s.marched.throughput(particles),
                 ),
             ]),
-            effort: Effort {
-                linear_solver: "explicit (symplectic Euler)".into(),
-                iterations: Some(s.marched.steps),
-                total_s: s.marched.wall_s,
-                solve_s: s.marched.wall_s,
-                ..Effort::default()
-            },
+            effort: s.marched.effort(),
         });
         solved.push(s);
     }
-    let h: Vec<f64> = levels.iter().map(|l| l.h).collect();
-    let e: Vec<f64> = levels.iter().map(|l| l.errors["decay_rate"]).collect();
     let mut m: BTreeMap<String, Measured> = BTreeMap::new();
-    let orders = vec![record_order(&mut m, "decay_rate", 2.0, &h, &e).map_err(fail)?];
+    let orders = vec![record_level_order(&mut m, &levels, "decay_rate", 2.0).map_err(fail)?];
     let finest = solved.last().expect("levels");
     let rate = levels.last().expect("levels").scalars["decay_rate_per_s"];
     m.insert(
