@@ -369,6 +369,46 @@ mod tests {
         }
     }
 
+    /// A Verlet list keeps every pair within the support, measured afresh,
+    /// while the particles move less than half the skin, without
+    /// rebuilding; a larger move rebuilds it.
+    #[test]
+    fn a_verlet_list_holds_every_pair_until_a_particle_moves_half_its_skin() {
+        let domain = Domain {
+            origin: [0.0; 3],
+            lengths: [1.0; 3],
+            periodic: [true, false, true],
+        };
+        let (radius, skin) = (0.12, 0.02);
+        let mut x = scatter(500, 5);
+        let mut list = VerletList::new(radius, skin);
+        let everything = |_: usize, _: usize| true;
+        let unit = |_: f64| 1.0;
+        for step in 0..5 {
+            list.refresh(&x, &domain, &everything, &unit);
+            assert_eq!(list.builds, 1, "step {step}: no particle moved s/2");
+            let exact = brute(&x, &domain, radius);
+            for (i, near) in exact.iter().enumerate() {
+                let listed: Vec<&Neighbour> = list.neighbours().of(i).iter().collect();
+                for j in near {
+                    let n = listed.iter().find(|n| n.index == *j).expect("listed");
+                    let s = domain.separation(&x[i], &x[*j]);
+                    assert_eq!(n.separation, s);
+                }
+            }
+            // Each particle moves 0.002 in a direction of its own: after
+            // four moves, 0.008 < s/2 = 0.01 from where the list was built.
+            for (k, p) in x.iter_mut().enumerate() {
+                let angle = k as f64;
+                p[0] = (p[0] + 0.002 * angle.cos()).rem_euclid(1.0);
+                p[1] += 0.002 * angle.sin();
+            }
+        }
+        x[7][1] += 0.02;
+        list.refresh(&x, &domain, &everything, &unit);
+        assert_eq!(list.builds, 2, "a move beyond s/2 rebuilds");
+    }
+
     /// On a periodic lattice of spacing Δ the summation density
     /// Σ_j m W_ij (self included) is ρ0 up to the lattice quadrature error
     /// of the kernel, the same at every particle (a wrong periodic image

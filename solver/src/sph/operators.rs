@@ -37,7 +37,6 @@ use rayon::prelude::*;
 pub struct Particles<'a> {
     pub mass: &'a [f64],
     pub density: &'a [f64],
-    pub pressure: &'a [f64],
     /// p/ρ² and 1/ρ of each particle (`per_particle`), read per pair.
     pub pressure_term: &'a [f64],
     pub inverse_density: &'a [f64],
@@ -204,14 +203,13 @@ mod tests {
         let uniform_terms = per_particle(&p, &density);
         let varying_terms = per_particle(&varying, &density);
         let particles = |pressure: &'static str| {
-            let (p, (pt, inv)) = match pressure {
-                "uniform" => (&p, &uniform_terms),
-                _ => (&varying, &varying_terms),
+            let (pt, inv) = match pressure {
+                "uniform" => &uniform_terms,
+                _ => &varying_terms,
             };
             Particles {
                 mass: &mass,
                 density: &density,
-                pressure: p,
                 pressure_term: pt,
                 inverse_density: inv,
                 velocity: &translating,
@@ -263,7 +261,6 @@ mod tests {
             let particles = Particles {
                 mass: &mass,
                 density: &density,
-                pressure: &pressure,
                 pressure_term: &pressure_term,
                 inverse_density: &inverse_density,
                 velocity: &velocity,

@@ -81,7 +81,6 @@ pub struct Evaluation {
 struct Assembly<'a> {
     mass: Vec<f64>,
     density: Vec<f64>,
-    all_pressure: Vec<f64>,
     pressure_term: Vec<f64>,
     inverse_density: Vec<f64>,
     velocity: Vec<[f64; 3]>,
@@ -99,7 +98,6 @@ impl Assembly<'_> {
         Particles {
             mass: &self.mass,
             density: &self.density,
-            pressure: &self.all_pressure,
             pressure_term: &self.pressure_term,
             inverse_density: &self.inverse_density,
             velocity: &self.velocity,
@@ -172,8 +170,10 @@ impl Fluid {
         (position, move |i: usize, j: usize| i < fluid || j < fluid)
     }
 
-    /// The skin of the Verlet list: a tenth of the support, the best of
-    /// 0.05 to 0.3 LAMMPS's SPH runs found for these flows.
+    /// The skin of the Verlet list: a tenth of the support. LAMMPS's runs
+    /// of these cases were fastest with it among skins of 0.05 to 0.3
+    /// (reference/lammps/README.md); ours rebuilds the list every few tens
+    /// of steps in the dam break and never in the channels.
     fn skin(&self) -> f64 {
         0.1 * Kernel::SUPPORT * self.smoothing_length
     }
@@ -231,7 +231,6 @@ impl Fluid {
                 .copied()
                 .collect(),
             density,
-            all_pressure,
             velocity,
             viscous_velocity,
             fluid,
