@@ -22,9 +22,12 @@
 //!   It acts between fluid particles only: across a wall the extrapolated
 //!   density carries the hydrostatic jump, which it must not diffuse.
 //!
-//! The momentum terms come from one pass over a particle's neighbours and
-//! the density terms from another, so that a step can take the density
-//! rate at the new velocities (`wcsph`).
+//! The momentum terms come from one pass over the pairs and the density
+//! terms from another, so that a step can take the density rate at the new
+//! velocities (`wcsph`). A step passes over a half list, each pair's term
+//! added to both particles (`half_rates`); `momentum` and `density_rate`
+//! sum one particle's full list, for `Fluid::evaluate` and as the half
+//! list's check.
 
 use super::kernel::{Dimension, Kernel};
 use super::neighbours::{Neighbour, Neighbours};
@@ -99,70 +102,185 @@ impl Particles<'_> {
             .zip(self.pair_gradient[range].iter().copied())
     }
 
-    /// ∇_i W_ij and x_ij·∇_i W_ij / (r_ij² + η²) for one neighbour whose
-    /// (dW/dr)/r is `dw`.
-    fn gradient(&self, n: &Neighbour, dw: f64) -> ([f64; 3], f64) {
+    /// F_ij, the momentum pair term per unit neighbour mass: dv_i/dt gains
+    /// m_j F_ij from pressure, laminar and bulk viscosity, and for a fluid
+    /// pair dv_j/dt gains m_i F_ji = −m_i F_ij (the terms are symmetric in
+    /// i and j times ∇_i W_ij = −∇_j W_ji).
+    fn momentum_pair(&self, i: usize, n: &Neighbour, dw: f64, terms: &Terms) -> [f64; 3] {
+        let h = self.smoothing_length;
+        let (rho, v, vv) = (self.density, self.velocity, self.viscous_velocity);
+        let (pt, inv_rho) = (self.pressure_term, self.inverse_density);
+        let j = n.index;
+        let x = n.separation;
+        let r2 = n.distance * n.distance;
+        let inv_r2 = 1.0 / (r2 + 0.01 * h * h);
+        let mut scalar = -(pt[i] + pt[j]);
+        let bulk = terms.artificial_viscosity * terms.sound_speed * h;
+        if bulk > 0.0 {
+            let approach: f64 = (0..3).map(|a| (v[i][a] - v[j][a]) * x[a]).sum();
+            if approach < 0.0 {
+                // Π_ij = −α c0 h (v_ij·x_ij)/(r² + η²) / ρ̄_ij.
+                scalar += bulk * approach * inv_r2 * 2.0 / (rho[i] + rho[j]);
+            }
+        }
+        let laminar = 2.0 * terms.viscosity * inv_rho[i] * inv_rho[j] * dw * r2 * inv_r2;
+        std::array::from_fn(|a| scalar * dw * x[a] + laminar * (v[i][a] - vv[j][a]))
+    }
+
+    /// The continuity pair term dw v_ij·x_ij (the same for i and j), and
+    /// the diffusion's for i and for j, each per unit neighbour mass.
+    fn density_pair(&self, i: usize, n: &Neighbour, dw: f64, terms: &Terms) -> (f64, f64, f64) {
+        let (v, rho, inv_rho) = (self.velocity, self.density, self.inverse_density);
+        let j = n.index;
+        let continuity = dw
+            * (0..3)
+                .map(|a| (v[i][a] - v[j][a]) * n.separation[a])
+                .sum::<f64>();
+        if terms.density_diffusion == 0.0 || j >= self.fluid {
+            return (continuity, 0.0, 0.0);
+        }
         let h = self.smoothing_length;
         let r2 = n.distance * n.distance;
-        (n.separation.map(|s| dw * s), dw * r2 / (r2 + 0.01 * h * h))
+        let laplacian =
+            terms.density_diffusion * h * terms.sound_speed * 2.0 * dw * r2 / (r2 + 0.01 * h * h);
+        (
+            continuity,
+            (rho[i] * inv_rho[j] - 1.0) * laplacian,
+            (rho[j] * inv_rho[i] - 1.0) * laplacian,
+        )
     }
 
     /// dv_i/dt from pressure, laminar and bulk viscosity (body force
-    /// excluded) [m/s²].
+    /// excluded) [m/s²], over i's listed neighbours.
     pub fn momentum(&self, i: usize, terms: &Terms) -> [f64; 3] {
-        let h = self.smoothing_length;
-        let eta2 = 0.01 * h * h;
-        let (m, rho, v, vv) = (
-            self.mass,
-            self.density,
-            self.velocity,
-            self.viscous_velocity,
-        );
-        let (pt, inv_rho) = (self.pressure_term, self.inverse_density);
-        let bulk = terms.artificial_viscosity * terms.sound_speed * h;
-        let laminar_i = 2.0 * terms.viscosity * inv_rho[i];
         let mut acc = [0.0; 3];
         for (n, dw) in self.near(i) {
-            let j = n.index;
-            let x = n.separation;
-            let inv_r2 = 1.0 / (n.distance * n.distance + eta2);
-            let mut scalar = -m[j] * (pt[i] + pt[j]);
-            if bulk > 0.0 {
-                let approach: f64 = (0..3).map(|a| (v[i][a] - v[j][a]) * x[a]).sum();
-                if approach < 0.0 {
-                    // Π_ij = −α c0 h (v_ij·x_ij)/(r² + η²) / ρ̄_ij.
-                    scalar += m[j] * bulk * approach * inv_r2 * 2.0 / (rho[i] + rho[j]);
-                }
-            }
-            let laminar = m[j] * laminar_i * inv_rho[j] * dw * n.distance * n.distance * inv_r2;
+            let f = self.momentum_pair(i, n, dw, terms);
             for a in 0..3 {
-                acc[a] += scalar * dw * x[a] + laminar * (v[i][a] - vv[j][a]);
+                acc[a] += self.mass[n.index] * f[a];
             }
         }
         acc
     }
 
-    /// dρ_i/dt from continuity and density diffusion [kg/(m³ s)].
+    /// dρ_i/dt from continuity and density diffusion [kg/(m³ s)], over
+    /// i's listed neighbours.
     pub fn density_rate(&self, i: usize, terms: &Terms) -> f64 {
-        let (m, rho, v) = (self.mass, self.density, self.velocity);
-        let diffusion = terms.density_diffusion * self.smoothing_length * terms.sound_speed * 2.0;
-        let mut rate = 0.0;
-        for (n, dw) in self.near(i) {
-            let j = n.index;
-            let (g, laplacian) = self.gradient(n, dw);
-            rate += m[j] * (0..3).map(|a| (v[i][a] - v[j][a]) * g[a]).sum::<f64>();
-            if diffusion > 0.0 && j < self.fluid {
-                rate += diffusion * m[j] / rho[j] * (rho[i] - rho[j]) * laplacian;
-            }
-        }
-        rate
+        self.near(i)
+            .map(|(n, dw)| {
+                let (continuity, diffusion, _) = self.density_pair(i, n, dw, terms);
+                self.mass[n.index] * (continuity + diffusion)
+            })
+            .sum()
     }
+
+    /// dv/dt and dρ/dt of every fluid particle from a half list: each fluid
+    /// pair listed once, under its lower index, and each fluid–wall pair
+    /// under the fluid particle. Every pair term is computed once and added
+    /// to both particles (Newton's third law), which halves the work of the
+    /// full lists `momentum` and `density_rate` read.
+    ///
+    /// The owners are cut into `HALF_CHUNKS` ranges whatever the thread
+    /// count; each range adds into its own accumulators, which are then
+    /// summed range by range in order, so the result is the same on any
+    /// machine. With `momentum` it returns dv/dt (and no densities), else
+    /// dρ/dt (and no accelerations): a step takes them at different
+    /// velocities.
+    pub fn half_rates(&self, terms: &Terms, momentum: bool) -> (Vec<[f64; 3]>, Vec<f64>) {
+        let fluid = self.fluid;
+        let bounds: Vec<usize> = (0..=HALF_CHUNKS).map(|c| c * fluid / HALF_CHUNKS).collect();
+        // Each range's accumulators cover its owners and every fluid
+        // neighbour they list: [start, end).
+        let chunks: Vec<Chunk> = (0..HALF_CHUNKS)
+            .into_par_iter()
+            .map(|c| {
+                let (start, stop) = (bounds[c], bounds[c + 1]);
+                let end = (start..stop)
+                    .flat_map(|i| self.neighbours.of(i).iter().map(|n| n.index))
+                    .filter(|&j| j < fluid)
+                    .max()
+                    .map_or(stop, |j| j.max(stop - 1) + 1);
+                let span = end - start;
+                let mut acc = vec![[0.0; 3]; if momentum { span } else { 0 }];
+                let mut rate = vec![0.0; if momentum { 0 } else { span }];
+                for i in start..stop {
+                    for (n, dw) in self.near(i) {
+                        let j = n.index;
+                        let (mi, mj) = (self.mass[i], self.mass[j]);
+                        if momentum {
+                            let f = self.momentum_pair(i, n, dw, terms);
+                            for a in 0..3 {
+                                acc[i - start][a] += mj * f[a];
+                            }
+                            if j < fluid {
+                                for a in 0..3 {
+                                    acc[j - start][a] -= mi * f[a];
+                                }
+                            }
+                        } else {
+                            let (continuity, to_i, to_j) = self.density_pair(i, n, dw, terms);
+                            rate[i - start] += mj * (continuity + to_i);
+                            if j < fluid {
+                                rate[j - start] += mi * (continuity + to_j);
+                            }
+                        }
+                    }
+                }
+                Chunk {
+                    start,
+                    span,
+                    acc,
+                    rate,
+                }
+            })
+            .collect();
+        let covering = |i: usize| {
+            chunks
+                .iter()
+                .filter(move |c| i >= c.start && i - c.start < c.span)
+                .map(move |c| (i - c.start, &c.acc, &c.rate))
+        };
+        if momentum {
+            let acc = (0..fluid)
+                .into_par_iter()
+                .map(|i| {
+                    let mut sum = [0.0; 3];
+                    for (k, a, _) in covering(i) {
+                        for c in 0..3 {
+                            sum[c] += a[k][c];
+                        }
+                    }
+                    sum
+                })
+                .collect();
+            (acc, Vec::new())
+        } else {
+            let rate = (0..fluid)
+                .into_par_iter()
+                .map(|i| covering(i).map(|(k, _, r)| r[k]).sum())
+                .collect();
+            (Vec::new(), rate)
+        }
+    }
+}
+
+/// The owner ranges of `half_rates`: a few per thread on any machine this
+/// runs on, and fixed, so that sums do not depend on the thread count.
+pub const HALF_CHUNKS: usize = 16;
+
+/// One owner range's accumulators in `half_rates`, over the particles
+/// [start, start + span): its owners and the fluid neighbours they list.
+struct Chunk {
+    start: usize,
+    span: usize,
+    acc: Vec<[f64; 3]>,
+    rate: Vec<f64>,
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sph::neighbours::{Domain, neighbours};
+    use crate::sph::neighbours::{Domain, candidates_within, neighbours};
     use std::f64::consts::PI;
 
     /// A periodic square lattice of n × n particles of spacing Δ = L/n.
@@ -232,6 +350,102 @@ mod tests {
         }
         // Σ_i m_i a_i = 0 for any pressures: pairwise antisymmetry.
         assert!(total.iter().all(|c| c.abs() < 1e-6), "{total:?}");
+    }
+
+    /// The half list gives the full lists' rates: each pair once, added to
+    /// both particles, against every particle summing its own neighbours,
+    /// on a disordered lattice with varying pressure, density and velocity,
+    /// all terms on, and the last rows standing in for walls (mirrored
+    /// velocities, no rates of their own); equal to rounding (1e-12 of the
+    /// largest rate).
+    #[test]
+    fn the_half_list_gives_the_full_lists_rates() {
+        let (x0, domain) = lattice(20, 1.0);
+        let x: Vec<[f64; 3]> = x0
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let k = k as f64;
+                [
+                    p[0] + 0.01 * (1.3 * k).sin(),
+                    p[1] + 0.01 * (0.7 * k).cos(),
+                    0.0,
+                ]
+            })
+            .map(|p| [p[0].rem_euclid(1.0), p[1].rem_euclid(1.0), 0.0])
+            .collect();
+        let n = x.len();
+        let fluid = n - 60;
+        let h = 1.3 / 20.0;
+        let mass: Vec<f64> = (0..n)
+            .map(|k| 2.5 * (1.0 + 0.1 * (k as f64).sin()))
+            .collect();
+        let density: Vec<f64> = (0..n)
+            .map(|k| 1000.0 * (1.0 + 0.01 * (0.3 * k as f64).cos()))
+            .collect();
+        let pressure: Vec<f64> = (0..n)
+            .map(|k| 1e3 * (1.0 + (0.2 * k as f64).sin()))
+            .collect();
+        let velocity: Vec<[f64; 3]> = (0..n)
+            .map(|k| [(0.1 * k as f64).sin(), (0.17 * k as f64).cos(), 0.0])
+            .collect();
+        let viscous: Vec<[f64; 3]> = (0..n)
+            .map(|k| {
+                if k < fluid {
+                    velocity[k]
+                } else {
+                    [-velocity[k][0], 0.3, 0.0]
+                }
+            })
+            .collect();
+        let (pressure_term, inverse_density) = per_particle(&pressure, &density);
+        let terms = Terms {
+            viscosity: 1.0,
+            artificial_viscosity: 0.2,
+            density_diffusion: 0.1,
+            sound_speed: 10.0,
+        };
+        let support = Kernel::SUPPORT * h;
+        let particles =
+            |lists: &Neighbours, gradient: &[f64], half: bool| -> (Vec<[f64; 3]>, Vec<f64>) {
+                let p = Particles {
+                    mass: &mass,
+                    density: &density,
+                    pressure_term: &pressure_term,
+                    inverse_density: &inverse_density,
+                    velocity: &velocity,
+                    viscous_velocity: &viscous,
+                    fluid,
+                    neighbours: lists,
+                    pair_gradient: gradient,
+                    smoothing_length: h,
+                };
+                if half {
+                    (p.half_rates(&terms, true).0, p.half_rates(&terms, false).1)
+                } else {
+                    (
+                        (0..fluid).map(|i| p.momentum(i, &terms)).collect(),
+                        (0..fluid).map(|i| p.density_rate(i, &terms)).collect(),
+                    )
+                }
+            };
+        let full = candidates_within(&x, &domain, support, &|i, j| i < fluid || j < fluid);
+        let half = candidates_within(&x, &domain, support, &|i, j| match (i < fluid, j < fluid) {
+            (true, true) => i < j,
+            (false, false) => false,
+            _ => true,
+        });
+        let gradient = |l: &Neighbours| pair_gradients(l, Kernel::CubicSpline, Dimension::Two, h);
+        let (acc, rate) = particles(&full, &gradient(&full), false);
+        let (half_acc, half_rate) = particles(&half, &gradient(&half), true);
+        let largest = acc.iter().flatten().fold(0.0f64, |m, a| m.max(a.abs()));
+        for (a, b) in acc.iter().flatten().zip(half_acc.iter().flatten()) {
+            assert!((a - b).abs() < 1e-12 * largest, "{a} against {b}");
+        }
+        let largest = rate.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        for (a, b) in rate.iter().zip(&half_rate) {
+            assert!((a - b).abs() < 1e-12 * largest, "{a} against {b}");
+        }
     }
 
     /// Morris's operator on the periodic shear wave v_x = sin(2π y/L)

@@ -162,12 +162,21 @@ impl Fluid {
     }
 
     /// Fluid then wall positions, and the pairs the operators need: all but
-    /// wall–wall.
-    fn positions(state: &State) -> (Vec<[f64; 3]>, impl Fn(usize, usize) -> bool + Sync + use<>) {
+    /// wall–wall, each fluid pair once under its lower index when `half`
+    /// (for `Particles::half_rates`), twice otherwise.
+    fn positions(
+        state: &State,
+        half: bool,
+    ) -> (Vec<[f64; 3]>, impl Fn(usize, usize) -> bool + Sync + use<>) {
         let fluid = state.mass.len();
         let mut position = state.position.clone();
         position.extend_from_slice(&state.walls.position);
-        (position, move |i: usize, j: usize| i < fluid || j < fluid)
+        let wanted = move |i: usize, j: usize| match (i < fluid, j < fluid) {
+            (true, true) => !half || i < j,
+            (true, false) | (false, true) => true,
+            (false, false) => false,
+        };
+        (position, wanted)
     }
 
     /// The skin of the Verlet list: a tenth of the support. LAMMPS's runs
@@ -250,7 +259,8 @@ impl Fluid {
         }
     }
 
-    /// dv/dt of every fluid particle, body force included, in parallel.
+    /// dv/dt of every fluid particle, body force included, in parallel,
+    /// from full lists (`evaluate`).
     fn accelerations(&self, a: &Assembly<'_>) -> Vec<[f64; 3]> {
         let (particles, terms) = (a.particles(self), self.terms());
         (0..a.fluid)
@@ -262,7 +272,7 @@ impl Fluid {
             .collect()
     }
 
-    /// dρ/dt of every fluid particle, in parallel.
+    /// dρ/dt of every fluid particle, in parallel, from full lists.
     fn density_rates(&self, a: &Assembly<'_>) -> Vec<f64> {
         let (particles, terms) = (a.particles(self), self.terms());
         (0..a.fluid)
@@ -274,7 +284,7 @@ impl Fluid {
     /// The accelerations and density rates at `state`, with the pressures
     /// they came from.
     pub fn evaluate(&self, state: &State) -> Evaluation {
-        let (position, wanted) = Self::positions(state);
+        let (position, wanted) = Self::positions(state, false);
         let support = Kernel::SUPPORT * self.smoothing_length;
         let lists = candidates_within(&position, &self.domain, support, &wanted);
         let gradient = pair_gradients(&lists, self.kernel, self.dimension, self.smoothing_length);
@@ -300,7 +310,7 @@ impl Fluid {
     /// Advances `state` by one step of at most `max_dt`; returns the step
     /// taken [s]. `step` numbers it in errors.
     pub fn step(&self, step: usize, state: &mut State, max_dt: f64) -> Result<f64, SphError> {
-        let (position, wanted) = Self::positions(state);
+        let (position, wanted) = Self::positions(state, true);
         let support = Kernel::SUPPORT * self.smoothing_length;
         if state.neighbour_list.radius() != support {
             state.neighbour_list = VerletList::new(support, self.skin());
@@ -317,7 +327,13 @@ impl Fluid {
             list.neighbours(),
             std::borrow::Cow::Borrowed(list.factors()),
         );
-        let acceleration = self.accelerations(&assembly);
+        let terms = self.terms();
+        let (mut acceleration, _) = assembly.particles(self).half_rates(&terms, true);
+        for a in &mut acceleration {
+            for (c, g) in a.iter_mut().zip(self.body_force) {
+                *c += g;
+            }
+        }
         let dt = self.time_step(state, &acceleration).min(max_dt);
         for (i, acc) in acceleration.iter().enumerate() {
             for (v, a) in state.velocity[i].iter_mut().zip(acc) {
@@ -329,7 +345,7 @@ impl Fluid {
         // momentum equation as position does, and the step stays symplectic
         // for the acoustic waves (explicit Euler on (ρ, v) would amplify them
         // by 1 + (c k Δt)²/2 each step).
-        let density_rate = self.density_rates(&assembly);
+        let (_, density_rate) = assembly.particles(self).half_rates(&terms, false);
         let rho0 = self.eos.reference_density();
         for (i, rate) in density_rate.iter().enumerate() {
             for a in 0..3 {
