@@ -7,41 +7,22 @@
 //! unless `VV_REQUIRE_FENICSX=1` is set, as `.ci/run` sets it after
 //! installing dolfinx: there a missing or broken FEniCSx fails the build.
 
-use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+use common::{available, json, root, vv};
+use std::path::Path;
+use std::process::Command;
 
 fn fenicsx() -> bool {
     let ok = Command::new("/usr/bin/python3")
         .args(["-c", "import dolfinx"])
         .status()
         .is_ok_and(|s| s.success());
-    if !ok {
-        assert!(
-            std::env::var_os("VV_REQUIRE_FENICSX").is_none(),
-            "VV_REQUIRE_FENICSX is set but /usr/bin/python3 cannot import dolfinx"
-        );
-        eprintln!(
-            "skipped: /usr/bin/python3 cannot import dolfinx (set VV_REQUIRE_FENICSX=1 to make this an error)"
-        );
-    }
-    ok
-}
-
-fn vv(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vv"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("vv runs")
-}
-
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    available(
+        ok,
+        "VV_REQUIRE_FENICSX",
+        "/usr/bin/python3 cannot import dolfinx",
+    )
 }
 
 fn gz_rows(path: &Path) -> Vec<Vec<f64>> {

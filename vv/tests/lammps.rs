@@ -9,13 +9,12 @@
 //! it after installing LAMMPS: there a missing or broken LAMMPS fails the
 //! build.
 
-use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+use common::{available, json, root, vv};
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::Command;
 
 fn venv() -> PathBuf {
     root().join("reference/lammps/.venv")
@@ -23,28 +22,11 @@ fn venv() -> PathBuf {
 
 fn lammps() -> bool {
     let ok = venv().join("bin/lmp").is_file() && venv().join("bin/python").is_file();
-    if !ok {
-        assert!(
-            std::env::var_os("VV_REQUIRE_LAMMPS").is_none(),
-            "VV_REQUIRE_LAMMPS is set but reference/lammps/.venv has no LAMMPS"
-        );
-        eprintln!(
-            "skipped: no LAMMPS in reference/lammps/.venv (run reference/lammps/regenerate.sh; set VV_REQUIRE_LAMMPS=1 to make this an error)"
-        );
-    }
-    ok
-}
-
-fn vv(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vv"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("vv runs")
-}
-
-fn json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    available(
+        ok,
+        "VV_REQUIRE_LAMMPS",
+        "reference/lammps/.venv has no LAMMPS (run reference/lammps/regenerate.sh)",
+    )
 }
 
 fn profiles(results: &Value, label: &str) -> Vec<Vec<f64>> {

@@ -24,10 +24,9 @@
 //!
 //! The momentum terms come from one pass over the pairs and the density
 //! terms from another, so that a step can take the density rate at the new
-//! velocities (`wcsph`). A step passes over a half list, each pair's term
-//! added to both particles (`half_rates`); `momentum` and `density_rate`
-//! sum one particle's full list, for `Fluid::evaluate` and as the half
-//! list's check.
+//! velocities (`wcsph`). They pass over a half list, each pair's term
+//! added to both particles (`half_rates`); the tests check them against
+//! each particle summing its own full list.
 
 use super::kernel::{Dimension, Kernel};
 use super::neighbours::{Neighbour, Neighbours};
@@ -150,30 +149,6 @@ impl Particles<'_> {
         )
     }
 
-    /// dv_i/dt from pressure, laminar and bulk viscosity (body force
-    /// excluded) [m/s²], over i's listed neighbours.
-    pub fn momentum(&self, i: usize, terms: &Terms) -> [f64; 3] {
-        let mut acc = [0.0; 3];
-        for (n, dw) in self.near(i) {
-            let f = self.momentum_pair(i, n, dw, terms);
-            for a in 0..3 {
-                acc[a] += self.mass[n.index] * f[a];
-            }
-        }
-        acc
-    }
-
-    /// dρ_i/dt from continuity and density diffusion [kg/(m³ s)], over
-    /// i's listed neighbours.
-    pub fn density_rate(&self, i: usize, terms: &Terms) -> f64 {
-        self.near(i)
-            .map(|(n, dw)| {
-                let (continuity, diffusion, _) = self.density_pair(i, n, dw, terms);
-                self.mass[n.index] * (continuity + diffusion)
-            })
-            .sum()
-    }
-
     /// dv/dt and dρ/dt of every fluid particle from a half list: each fluid
     /// pair listed once, under its lower index, and each fluid–wall pair
     /// under the fluid particle. Every pair term is computed once and added
@@ -282,6 +257,34 @@ mod tests {
     use super::*;
     use crate::sph::neighbours::{Domain, candidates_within, neighbours};
     use std::f64::consts::PI;
+
+    /// The full-list sums, the reference `half_rates` is checked against:
+    /// each particle adds its own neighbours' terms.
+    impl Particles<'_> {
+        /// dv_i/dt from pressure, laminar and bulk viscosity (body force
+        /// excluded) [m/s²], over i's listed neighbours.
+        fn momentum(&self, i: usize, terms: &Terms) -> [f64; 3] {
+            let mut acc = [0.0; 3];
+            for (n, dw) in self.near(i) {
+                let f = self.momentum_pair(i, n, dw, terms);
+                for a in 0..3 {
+                    acc[a] += self.mass[n.index] * f[a];
+                }
+            }
+            acc
+        }
+
+        /// dρ_i/dt from continuity and density diffusion [kg/(m³ s)], over
+        /// i's listed neighbours.
+        fn density_rate(&self, i: usize, terms: &Terms) -> f64 {
+            self.near(i)
+                .map(|(n, dw)| {
+                    let (continuity, diffusion, _) = self.density_pair(i, n, dw, terms);
+                    self.mass[n.index] * (continuity + diffusion)
+                })
+                .sum()
+        }
+    }
 
     /// A periodic square lattice of n × n particles of spacing Δ = L/n.
     fn lattice(n: usize, length: f64) -> (Vec<[f64; 3]>, Domain) {

@@ -161,18 +161,15 @@ impl Fluid {
         dt
     }
 
-    /// Fluid then wall positions, and the pairs the operators need: all but
-    /// wall–wall, each fluid pair once under its lower index when `half`
-    /// (for `Particles::half_rates`), twice otherwise.
-    fn positions(
-        state: &State,
-        half: bool,
-    ) -> (Vec<[f64; 3]>, impl Fn(usize, usize) -> bool + Sync + use<>) {
+    /// Fluid then wall positions, and the pairs `Particles::half_rates`
+    /// reads: each fluid pair once under its lower index, each fluid–wall
+    /// pair under both (the wall's states need its fluid), no wall–wall.
+    fn positions(state: &State) -> (Vec<[f64; 3]>, impl Fn(usize, usize) -> bool + Sync + use<>) {
         let fluid = state.mass.len();
         let mut position = state.position.clone();
         position.extend_from_slice(&state.walls.position);
         let wanted = move |i: usize, j: usize| match (i < fluid, j < fluid) {
-            (true, true) => !half || i < j,
+            (true, true) => i < j,
             (true, false) | (false, true) => true,
             (false, false) => false,
         };
@@ -259,32 +256,26 @@ impl Fluid {
         }
     }
 
-    /// dv/dt of every fluid particle, body force included, in parallel,
-    /// from full lists (`evaluate`).
+    /// dv/dt of every fluid particle, body force included.
     fn accelerations(&self, a: &Assembly<'_>) -> Vec<[f64; 3]> {
-        let (particles, terms) = (a.particles(self), self.terms());
-        (0..a.fluid)
-            .into_par_iter()
-            .map(|i| {
-                let m = particles.momentum(i, &terms);
-                std::array::from_fn(|c| m[c] + self.body_force[c])
-            })
-            .collect()
+        let (mut acceleration, _) = a.particles(self).half_rates(&self.terms(), true);
+        for acc in &mut acceleration {
+            for (c, g) in acc.iter_mut().zip(self.body_force) {
+                *c += g;
+            }
+        }
+        acceleration
     }
 
-    /// dρ/dt of every fluid particle, in parallel, from full lists.
+    /// dρ/dt of every fluid particle.
     fn density_rates(&self, a: &Assembly<'_>) -> Vec<f64> {
-        let (particles, terms) = (a.particles(self), self.terms());
-        (0..a.fluid)
-            .into_par_iter()
-            .map(|i| particles.density_rate(i, &terms))
-            .collect()
+        a.particles(self).half_rates(&self.terms(), false).1
     }
 
     /// The accelerations and density rates at `state`, with the pressures
     /// they came from.
     pub fn evaluate(&self, state: &State) -> Evaluation {
-        let (position, wanted) = Self::positions(state, false);
+        let (position, wanted) = Self::positions(state);
         let support = Kernel::SUPPORT * self.smoothing_length;
         let lists = candidates_within(&position, &self.domain, support, &wanted);
         let gradient = pair_gradients(&lists, self.kernel, self.dimension, self.smoothing_length);
@@ -310,7 +301,7 @@ impl Fluid {
     /// Advances `state` by one step of at most `max_dt`; returns the step
     /// taken [s]. `step` numbers it in errors.
     pub fn step(&self, step: usize, state: &mut State, max_dt: f64) -> Result<f64, SphError> {
-        let (position, wanted) = Self::positions(state, true);
+        let (position, wanted) = Self::positions(state);
         let support = Kernel::SUPPORT * self.smoothing_length;
         if state.neighbour_list.radius() != support {
             state.neighbour_list = VerletList::new(support, self.skin());
@@ -327,13 +318,7 @@ impl Fluid {
             list.neighbours(),
             std::borrow::Cow::Borrowed(list.factors()),
         );
-        let terms = self.terms();
-        let (mut acceleration, _) = assembly.particles(self).half_rates(&terms, true);
-        for a in &mut acceleration {
-            for (c, g) in a.iter_mut().zip(self.body_force) {
-                *c += g;
-            }
-        }
+        let acceleration = self.accelerations(&assembly);
         let dt = self.time_step(state, &acceleration).min(max_dt);
         for (i, acc) in acceleration.iter().enumerate() {
             for (v, a) in state.velocity[i].iter_mut().zip(acc) {
@@ -345,7 +330,7 @@ impl Fluid {
         // momentum equation as position does, and the step stays symplectic
         // for the acoustic waves (explicit Euler on (ρ, v) would amplify them
         // by 1 + (c k Δt)²/2 each step).
-        let (_, density_rate) = assembly.particles(self).half_rates(&terms, false);
+        let density_rate = self.density_rates(&assembly);
         let rho0 = self.eos.reference_density();
         for (i, rate) in density_rate.iter().enumerate() {
             for a in 0..3 {
