@@ -12,6 +12,7 @@ pub mod generate;
 pub mod gmsh;
 pub mod quality;
 pub mod refine;
+pub mod surface;
 pub mod vtu;
 
 use nalgebra::Point3;

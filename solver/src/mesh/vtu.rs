@@ -1,6 +1,12 @@
 //! VTK XML output for ParaView: one `.vtu` file per state, and `.pvd`
 //! collections that bind the states of a series to their times.
 //!
+//! Three kinds of `.vtu` are written: tetrahedral meshes ([`write_vtu`]),
+//! particles ([`write_points_vtu`]) and triangle surfaces
+//! ([`write_surface_vtu`]); [`read_surface_vtu`] reads the surfaces back
+//! (and triangle `.vtu` files from VTK itself, within the limits it
+//! documents), so a surface can travel through ParaView and return.
+//!
 //! The layout is that of the VTK User's Guide, chapter "VTK File Formats",
 //! section "XML File Formats" (`UnstructuredGrid` and `Collection`; online
 //! at <https://docs.vtk.org/en/latest/vtk_file_formats/vtkxml_file_format.html>,
@@ -31,19 +37,25 @@
 //! value, subnormals included, is stored bit for bit.
 
 use std::collections::HashSet;
-use std::io::{self, Write};
+use std::io::{self, Read, Write};
 use std::path::Path;
 
+use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
 use base64::write::EncoderWriter;
 use flate2::Compression;
 use flate2::write::ZlibEncoder;
 
+use nalgebra::Point3;
+
 use super::TetMesh;
 use super::gmsh::{check_volume_arrays, write_atomically};
+use super::surface::{SurfaceReadError, TriMesh, check_surface_arrays};
 
 /// VTK's cell type number for the linear tetrahedron (`VTK_TETRA`).
 const VTK_TETRA: u8 = 10;
+/// VTK's cell type number for the linear triangle (`VTK_TRIANGLE`).
+const VTK_TRIANGLE: u8 = 5;
 /// The VTK cell type of a single point.
 const VTK_VERTEX: u8 = 1;
 
@@ -128,21 +140,7 @@ pub fn write_vtu_with(
     }
     let n_tets = mesh.n_tets();
     write_atomically(path, &path.with_extension("vtu.tmp"), |w| {
-        writeln!(w, r#"<?xml version="1.0"?>"#)?;
-        let compressor = match encoding {
-            VtuEncoding::Compressed => r#" compressor="vtkZLibDataCompressor""#,
-            VtuEncoding::Ascii | VtuEncoding::Binary => "",
-        };
-        writeln!(
-            w,
-            r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64"{compressor}>"#
-        )?;
-        writeln!(w, "  <UnstructuredGrid>")?;
-        writeln!(
-            w,
-            r#"    <Piece NumberOfPoints="{}" NumberOfCells="{n_tets}">"#,
-            mesh.n_nodes()
-        )?;
+        write_grid_start(w, encoding, mesh.n_nodes(), n_tets)?;
         let field = |w: &mut _, f: &VtuField| {
             let values = f.values.iter().copied();
             write_array(w, encoding, f.name, f.components, f.components, values)
@@ -176,11 +174,39 @@ pub fn write_vtu_with(
         let types = std::iter::repeat_n(VTK_TETRA, n_tets);
         write_array(w, encoding, "types", 1, 1, types)?;
         writeln!(w, "      </Cells>")?;
-
-        writeln!(w, "    </Piece>")?;
-        writeln!(w, "  </UnstructuredGrid>")?;
-        writeln!(w, "</VTKFile>")
+        write_grid_end(w)
     })
+}
+
+/// Writes the start of a `.vtu` file up to the opening `<Piece>` of
+/// `n_points` points and `n_cells` cells.
+fn write_grid_start(
+    w: &mut impl Write,
+    encoding: VtuEncoding,
+    n_points: usize,
+    n_cells: usize,
+) -> io::Result<()> {
+    writeln!(w, r#"<?xml version="1.0"?>"#)?;
+    let compressor = match encoding {
+        VtuEncoding::Compressed => r#" compressor="vtkZLibDataCompressor""#,
+        VtuEncoding::Ascii | VtuEncoding::Binary => "",
+    };
+    writeln!(
+        w,
+        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64"{compressor}>"#
+    )?;
+    writeln!(w, "  <UnstructuredGrid>")?;
+    writeln!(
+        w,
+        r#"    <Piece NumberOfPoints="{n_points}" NumberOfCells="{n_cells}">"#
+    )
+}
+
+/// Closes what [`write_grid_start`] opened.
+fn write_grid_end(w: &mut impl Write) -> io::Result<()> {
+    writeln!(w, "    </Piece>")?;
+    writeln!(w, "  </UnstructuredGrid>")?;
+    writeln!(w, "</VTKFile>")
 }
 
 /// Writes particles (an SPH state) to `path` as a `.vtu` of `VTK_VERTEX`
@@ -198,13 +224,7 @@ pub fn write_points_vtu(
     let encoding = VtuEncoding::Compressed;
     let n = points.len();
     write_atomically(path, &path.with_extension("vtu.tmp"), |w| {
-        writeln!(w, r#"<?xml version="1.0"?>"#)?;
-        writeln!(
-            w,
-            r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64" compressor="vtkZLibDataCompressor">"#
-        )?;
-        writeln!(w, "  <UnstructuredGrid>")?;
-        writeln!(w, r#"    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#)?;
+        write_grid_start(w, encoding, n, n)?;
         writeln!(w, "      <PointData>")?;
         for f in point_data {
             let values = f.values.iter().copied();
@@ -227,10 +247,623 @@ pub fn write_points_vtu(
             std::iter::repeat_n(VTK_VERTEX, n),
         )?;
         writeln!(w, "      </Cells>")?;
-        writeln!(w, "    </Piece>")?;
-        writeln!(w, "  </UnstructuredGrid>")?;
-        writeln!(w, "</VTKFile>")
+        write_grid_end(w)
     })
+}
+
+/// [`write_surface_vtu_with`] in the default encoding,
+/// [`VtuEncoding::Compressed`].
+pub fn write_surface_vtu(
+    path: &Path,
+    mesh: &TriMesh,
+    point_data: &[VtuField],
+    cell_data: &[VtuField],
+) -> io::Result<()> {
+    write_surface_vtu_with(path, mesh, point_data, cell_data, VtuEncoding::Compressed)
+}
+
+/// Writes a triangle surface with its fields to `path` as a `.vtu` of
+/// `VTK_TRIANGLE` (5) cells that ParaView opens, every data array in
+/// `encoding`: Points (Float64, 3 components), Cells (Int64 connectivity
+/// and offsets, UInt8 types), PointData from `point_data` (one tuple per
+/// vertex) and CellData from `cell_data` (one tuple per triangle).
+///
+/// Fields are checked as by [`write_vtu_with`], and vertex indices out of
+/// range and non-finite coordinates are [`io::ErrorKind::InvalidInput`]
+/// errors, found before anything is written. The file is written to
+/// `path.with_extension("vtu.tmp")` and renamed onto `path`.
+/// [`read_surface_vtu`] reads it back.
+pub fn write_surface_vtu_with(
+    path: &Path,
+    mesh: &TriMesh,
+    point_data: &[VtuField],
+    cell_data: &[VtuField],
+    encoding: VtuEncoding,
+) -> io::Result<()> {
+    check_surface_arrays(mesh)?;
+    check_fields("point", point_data, mesh.n_vertices(), "vertices")?;
+    check_fields("cell", cell_data, mesh.n_triangles(), "triangles")?;
+    let n = mesh.n_triangles();
+    write_atomically(path, &path.with_extension("vtu.tmp"), |w| {
+        write_grid_start(w, encoding, mesh.n_vertices(), n)?;
+        let field = |w: &mut _, f: &VtuField| {
+            let values = f.values.iter().copied();
+            write_array(w, encoding, f.name, f.components, f.components, values)
+        };
+        writeln!(w, "      <PointData>")?;
+        for f in point_data {
+            field(w, f)?;
+        }
+        writeln!(w, "      </PointData>")?;
+        writeln!(w, "      <CellData>")?;
+        for f in cell_data {
+            field(w, f)?;
+        }
+        writeln!(w, "      </CellData>")?;
+        writeln!(w, "      <Points>")?;
+        let coordinates = (0..3 * mesh.n_vertices()).map(|k| mesh.vertices[k / 3][k % 3]);
+        write_array(w, encoding, "Points", 3, 3, coordinates)?;
+        writeln!(w, "      </Points>")?;
+        // Vertex indices are below `mesh.n_vertices()`, so they fit an Int64.
+        writeln!(w, "      <Cells>")?;
+        let connectivity = mesh.triangles.as_flattened().iter().map(|&i| i as i64);
+        write_array(w, encoding, "connectivity", 1, 3, connectivity)?;
+        let offsets = (1..n + 1).map(|e| 3 * e as i64);
+        write_array(w, encoding, "offsets", 1, 1, offsets)?;
+        let types = std::iter::repeat_n(VTK_TRIANGLE, n);
+        write_array(w, encoding, "types", 1, 1, types)?;
+        writeln!(w, "      </Cells>")?;
+        write_grid_end(w)
+    })
+}
+
+/// Reads the triangle surface of a `.vtu` file: its points and its cells,
+/// which must all be triangles (`VTK_TRIANGLE`, 5); fields are not read.
+///
+/// Reads what [`write_surface_vtu_with`] writes in each [`VtuEncoding`],
+/// and more generally one-`Piece` `UnstructuredGrid` files with inline
+/// ASCII or base64 binary data arrays of any VTK number type, UInt32 or
+/// UInt64 headers, uncompressed or zlib-compressed, little-endian.
+/// Appended data, other compressors, big-endian data and several pieces
+/// are refused with a message that says so. Errors name the file as `path`
+/// gives it and what is wrong: a missing element or array, an array of the
+/// wrong length or type, a cell that is not a triangle (its index and VTK
+/// type), an index out of range, a non-finite coordinate, no cells.
+pub fn read_surface_vtu(path: &Path) -> Result<TriMesh, SurfaceReadError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|error| SurfaceReadError::Io {
+        file: file.clone(),
+        error,
+    })?;
+    let format_error = |message: String| SurfaceReadError::Format {
+        file: file.clone(),
+        message,
+    };
+    let (grid, _) = element(&text, "VTKFile")
+        .ok_or_else(|| format_error("no <VTKFile> element: not a VTK XML file".into()))?;
+    let attribute = |name: &str| {
+        grid.attributes
+            .iter()
+            .find(|a| a.0 == name)
+            .map(|a| a.1.as_str())
+    };
+    if attribute("type") != Some("UnstructuredGrid") {
+        return Err(format_error(format!(
+            "VTKFile type {:?} is not \"UnstructuredGrid\"",
+            attribute("type").unwrap_or("")
+        )));
+    }
+    if let Some(order) = attribute("byte_order").filter(|&o| o != "LittleEndian") {
+        return Err(format_error(format!(
+            "byte_order {order:?} is not supported, only \"LittleEndian\""
+        )));
+    }
+    let header = match attribute("header_type").unwrap_or("UInt32") {
+        "UInt32" => 4,
+        "UInt64" => 8,
+        other => {
+            return Err(format_error(format!(
+                "header_type {other:?} is not UInt32 or UInt64"
+            )));
+        }
+    };
+    let compressed = match attribute("compressor") {
+        None | Some("") => false,
+        Some("vtkZLibDataCompressor") => true,
+        Some(other) => {
+            return Err(format_error(format!(
+                "compressor {other:?} is not supported, only \"vtkZLibDataCompressor\""
+            )));
+        }
+    };
+    let (piece, piece_end) =
+        element(grid.body, "Piece").ok_or_else(|| format_error("no <Piece> element".into()))?;
+    if element(&grid.body[piece_end..], "Piece").is_some() {
+        return Err(format_error(
+            "more than one <Piece>: only single-piece files are read".into(),
+        ));
+    }
+    let count = |name: &str| -> Result<usize, SurfaceReadError> {
+        let value = piece
+            .attributes
+            .iter()
+            .find(|a| a.0 == name)
+            .map(|a| a.1.as_str());
+        value.and_then(|v| v.trim().parse().ok()).ok_or_else(|| {
+            format_error(format!(
+                "the <Piece> attribute {name} is {}, not a count",
+                value.map_or_else(|| "missing".to_owned(), |v| format!("{v:?}"))
+            ))
+        })
+    };
+    let (n_points, n_cells) = (count("NumberOfPoints")?, count("NumberOfCells")?);
+    let section = |name: &str| {
+        element(piece.body, name)
+            .map(|(e, _)| e.body)
+            .ok_or_else(|| format_error(format!("no <{name}> element in the <Piece>")))
+    };
+    let points_section = section("Points")?;
+    let cells_section = section("Cells")?;
+    let read = |section: &str, name: Option<&str>, tuples: usize, components: usize| {
+        let arrays = data_arrays(section).map_err(&format_error)?;
+        let array = match name {
+            Some(name) => arrays.into_iter().find(|a| a.name == name),
+            None => arrays.into_iter().next(),
+        };
+        let what = name.unwrap_or("Points");
+        let array = array.ok_or_else(|| format_error(format!("no DataArray {what:?}")))?;
+        if array.components != components {
+            return Err(format_error(format!(
+                "DataArray {what:?} has {} components, not {components}",
+                array.components
+            )));
+        }
+        let values = array
+            .decode(header, compressed)
+            .map_err(|m| format_error(format!("DataArray {what:?}: {m}")))?;
+        if values.len() != tuples * components {
+            return Err(format_error(format!(
+                "DataArray {what:?} has {} values, but {tuples} × {components} were expected",
+                values.len()
+            )));
+        }
+        Ok(values)
+    };
+
+    let coordinates = read(points_section, None, n_points, 3)?.into_floats();
+    if let Some(k) = coordinates.iter().position(|x| !x.is_finite()) {
+        return Err(SurfaceReadError::NonFinite {
+            file,
+            location: format!("point {}", k / 3),
+            value: coordinates[k],
+        });
+    }
+    let integers = |name: &str, len: usize| -> Result<Vec<i64>, SurfaceReadError> {
+        read(cells_section, Some(name), len, 1)?
+            .into_integers()
+            .ok_or_else(|| format_error(format!("DataArray {name:?} is not of an integer type")))
+    };
+    let offsets = integers("offsets", n_cells)?;
+    let types = integers("types", n_cells)?;
+    let connectivity_len = offsets.last().map_or(Ok(0), |&n| {
+        usize::try_from(n).map_err(|_| format_error(format!("the last offset, {n}, is negative")))
+    })?;
+    let connectivity = integers("connectivity", connectivity_len)?;
+    if n_cells == 0 {
+        return Err(SurfaceReadError::NoTriangles { file });
+    }
+    let mut triangles = Vec::with_capacity(n_cells);
+    let mut start = 0;
+    for (cell, (&end, &vtk_type)) in offsets.iter().zip(&types).enumerate() {
+        if vtk_type != i64::from(VTK_TRIANGLE) {
+            return Err(SurfaceReadError::NotTriangle {
+                file,
+                cell,
+                vtk_type,
+            });
+        }
+        if end.checked_sub(start) != Some(3) {
+            return Err(format_error(format!(
+                "cell {cell} is a triangle, but its offsets ({start} to {end}) do not give it 3 points"
+            )));
+        }
+        let mut t = [0; 3];
+        for (k, index) in t.iter_mut().enumerate() {
+            // `start` is at least 0 and `start + 2` below the last offset,
+            // the length of the connectivity.
+            let p = connectivity[start as usize + k];
+            *index = usize::try_from(p)
+                .ok()
+                .filter(|&p| p < n_points)
+                .ok_or_else(|| {
+                    format_error(format!(
+                        "cell {cell} refers to point {p}, but the file has {n_points} points"
+                    ))
+                })?;
+        }
+        triangles.push(t);
+        start = end;
+    }
+    Ok(TriMesh {
+        vertices: coordinates
+            .chunks_exact(3)
+            .map(|c| Point3::new(c[0], c[1], c[2]))
+            .collect(),
+        triangles,
+    })
+}
+
+/// An XML element found by [`element`]: its attributes (values
+/// unescaped) and the text between its start and end tags.
+struct Element<'t> {
+    attributes: Vec<(String, String)>,
+    body: &'t str,
+}
+
+/// The first element named `name` in `text`, and the position just after
+/// it. Enough XML for VTK files: no comments or CDATA that hide tags.
+fn element<'t>(text: &'t str, name: &str) -> Option<(Element<'t>, usize)> {
+    let open = format!("<{name}");
+    let mut from = 0;
+    let start = loop {
+        let at = from + text[from..].find(&open)?;
+        let after = text[at + open.len()..].chars().next()?;
+        if after.is_whitespace() || after == '>' || after == '/' {
+            break at + open.len();
+        }
+        from = at + open.len();
+    };
+    // The end of the start tag: the first '>' outside quotes.
+    let mut quote = None;
+    let tag_end = start
+        + text[start..].char_indices().find_map(|(i, c)| {
+            match (quote, c) {
+                (None, '"' | '\'') => quote = Some(c),
+                (Some(q), c) if c == q => quote = None,
+                (None, '>') => return Some(i),
+                _ => {}
+            }
+            None
+        })?;
+    let inside = &text[start..tag_end];
+    let attributes = attributes(inside.strip_suffix('/').unwrap_or(inside))?;
+    if inside.ends_with('/') {
+        let body = &text[tag_end..tag_end];
+        return Some((Element { attributes, body }, tag_end + 1));
+    }
+    let close = format!("</{name}>");
+    let body_start = tag_end + 1;
+    let body_end = body_start + text[body_start..].find(&close)?;
+    Some((
+        Element {
+            attributes,
+            body: &text[body_start..body_end],
+        },
+        body_end + close.len(),
+    ))
+}
+
+/// The `key="value"` (or `key='value'`) pairs of a start tag, unescaped.
+fn attributes(mut text: &str) -> Option<Vec<(String, String)>> {
+    let mut out = Vec::new();
+    loop {
+        text = text.trim_start();
+        if text.is_empty() {
+            return Some(out);
+        }
+        let eq = text.find('=')?;
+        let key = text[..eq].trim().to_owned();
+        let rest = text[eq + 1..].trim_start();
+        let quote = rest.chars().next().filter(|&c| c == '"' || c == '\'')?;
+        let len = rest[1..].find(quote)?;
+        out.push((key, unescape(&rest[1..1 + len])));
+        text = &rest[len + 2..];
+    }
+}
+
+/// XML attribute text with its entity and character references replaced.
+fn unescape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find('&') {
+        out.push_str(&rest[..at]);
+        rest = &rest[at..];
+        let reference = rest.find(';').map(|end| (&rest[1..end], end));
+        let replaced = reference.and_then(|(name, end)| {
+            let c = match name {
+                "amp" => '&',
+                "lt" => '<',
+                "gt" => '>',
+                "quot" => '"',
+                "apos" => '\'',
+                _ => {
+                    let code = match name.strip_prefix("#x") {
+                        Some(hex) => u32::from_str_radix(hex, 16).ok(),
+                        None => name.strip_prefix('#').and_then(|d| d.parse().ok()),
+                    };
+                    char::from_u32(code?)?
+                }
+            };
+            Some((c, end))
+        });
+        match replaced {
+            Some((c, end)) => {
+                out.push(c);
+                rest = &rest[end + 1..];
+            }
+            None => {
+                out.push('&');
+                rest = &rest[1..];
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A `DataArray` element as [`data_arrays`] finds it.
+struct DataArray<'t> {
+    name: String,
+    vtk_type: String,
+    components: usize,
+    ascii: bool,
+    body: &'t str,
+}
+
+/// The values of a data array: floating-point or integer.
+enum Values {
+    Floats(Vec<f64>),
+    Integers(Vec<i64>),
+}
+
+impl Values {
+    fn len(&self) -> usize {
+        match self {
+            Values::Floats(v) => v.len(),
+            Values::Integers(v) => v.len(),
+        }
+    }
+
+    /// The values as floats (integers converted).
+    fn into_floats(self) -> Vec<f64> {
+        match self {
+            Values::Floats(v) => v,
+            Values::Integers(v) => v.into_iter().map(|i| i as f64).collect(),
+        }
+    }
+
+    fn into_integers(self) -> Option<Vec<i64>> {
+        match self {
+            Values::Floats(_) => None,
+            Values::Integers(v) => Some(v),
+        }
+    }
+}
+
+/// The `DataArray`s of a section (`<Points>`, `<Cells>`) in file order.
+fn data_arrays(mut section: &str) -> Result<Vec<DataArray<'_>>, String> {
+    let mut arrays = Vec::new();
+    while let Some((e, end)) = element(section, "DataArray") {
+        let attribute = |name: &str| {
+            e.attributes
+                .iter()
+                .find(|a| a.0 == name)
+                .map(|a| a.1.clone())
+        };
+        let name = attribute("Name").unwrap_or_default();
+        let components = match attribute("NumberOfComponents") {
+            None => 1,
+            Some(c) => c
+                .trim()
+                .parse()
+                .map_err(|_| format!("DataArray {name:?} has NumberOfComponents {c:?}"))?,
+        };
+        let ascii = match attribute("format").as_deref() {
+            Some("ascii") => true,
+            Some("binary") => false,
+            other => {
+                return Err(format!(
+                    "DataArray {name:?} has format {:?}; only inline \"ascii\" and \"binary\" \
+                     arrays are read",
+                    other.unwrap_or("")
+                ));
+            }
+        };
+        arrays.push(DataArray {
+            vtk_type: attribute("type").unwrap_or_default(),
+            name,
+            components,
+            ascii,
+            body: e.body,
+        });
+        section = &section[end..];
+    }
+    Ok(arrays)
+}
+
+impl DataArray<'_> {
+    /// The values of the array; `header` is the byte width of binary
+    /// headers (4 or 8), `compressed` whether binary data is zlib blocks.
+    fn decode(&self, header: usize, compressed: bool) -> Result<Values, String> {
+        let (width, float) = match self.vtk_type.as_str() {
+            "Int8" | "UInt8" => (1, false),
+            "Int16" | "UInt16" => (2, false),
+            "Int32" | "UInt32" => (4, false),
+            "Int64" | "UInt64" => (8, false),
+            "Float32" => (4, true),
+            "Float64" => (8, true),
+            other => return Err(format!("unknown type {other:?}")),
+        };
+        if self.ascii {
+            let words = self.body.split_whitespace().enumerate();
+            return if float {
+                let parse = |(i, w): (usize, &str)| {
+                    w.parse()
+                        .map_err(|_| format!("value {i}, {w:?}, is not a {}", self.vtk_type))
+                };
+                words
+                    .map(parse)
+                    .collect::<Result<_, _>>()
+                    .map(Values::Floats)
+            } else {
+                let parse = |(i, w): (usize, &str)| {
+                    w.parse()
+                        .map_err(|_| format!("value {i}, {w:?}, is not a {}", self.vtk_type))
+                };
+                words
+                    .map(parse)
+                    .collect::<Result<_, _>>()
+                    .map(Values::Integers)
+            };
+        }
+        let text: Vec<u8> = self
+            .body
+            .bytes()
+            .filter(|b| !b.is_ascii_whitespace())
+            .collect();
+        let bytes = if compressed {
+            zlib_decode(&text, header)?
+        } else {
+            base64_decode(&text, header)?
+        };
+        if bytes.len() % width != 0 {
+            return Err(format!(
+                "{} bytes are not a whole number of {}-byte values",
+                bytes.len(),
+                width
+            ));
+        }
+        let words = bytes.chunks_exact(width);
+        Ok(match self.vtk_type.as_str() {
+            "Float32" => Values::Floats(words.map(|b| f32::from_le_bytes(le(b)) as f64).collect()),
+            "Float64" => Values::Floats(words.map(|b| f64::from_le_bytes(le(b))).collect()),
+            "Int8" => Values::Integers(words.map(|b| i8::from_le_bytes(le(b)) as i64).collect()),
+            "UInt8" => Values::Integers(words.map(|b| b[0] as i64).collect()),
+            "Int16" => Values::Integers(words.map(|b| i16::from_le_bytes(le(b)) as i64).collect()),
+            "UInt16" => Values::Integers(words.map(|b| u16::from_le_bytes(le(b)) as i64).collect()),
+            "Int32" => Values::Integers(words.map(|b| i32::from_le_bytes(le(b)) as i64).collect()),
+            "UInt32" => Values::Integers(words.map(|b| u32::from_le_bytes(le(b)) as i64).collect()),
+            "Int64" => Values::Integers(words.map(|b| i64::from_le_bytes(le(b))).collect()),
+            _ => {
+                let values: Result<Vec<i64>, String> = words
+                    .map(|b| {
+                        let v = u64::from_le_bytes(le(b));
+                        i64::try_from(v).map_err(|_| format!("value {v} is too large"))
+                    })
+                    .collect();
+                Values::Integers(values?)
+            }
+        })
+    }
+}
+
+/// `bytes` (of the length `N` the caller chunked them to) as an array.
+fn le<const N: usize>(bytes: &[u8]) -> [u8; N] {
+    let mut out = [0; N];
+    out.copy_from_slice(bytes);
+    out
+}
+
+/// The little-endian unsigned header words of `bytes`, `width` bytes each.
+fn header_words(bytes: &[u8], width: usize) -> Vec<u64> {
+    bytes
+        .chunks_exact(width)
+        .map(|b| {
+            let mut word = [0; 8];
+            word[..width].copy_from_slice(b);
+            u64::from_le_bytes(word)
+        })
+        .collect()
+}
+
+/// Characters of the base64 encoding of `n` bytes, with padding.
+fn base64_len(n: usize) -> usize {
+    n.div_ceil(3) * 4
+}
+
+/// The values of an uncompressed binary array: a byte count of `header`
+/// bytes followed by the values, as one base64 stream or as two (the
+/// count encoded on its own).
+fn base64_decode(text: &[u8], header: usize) -> Result<Vec<u8>, String> {
+    let split = |mut bytes: Vec<u8>| -> Option<Vec<u8>> {
+        let values = bytes.split_off(header.min(bytes.len()));
+        (header_words(&bytes, header) == [values.len() as u64]).then_some(values)
+    };
+    if let Some(values) = STANDARD.decode(text).ok().and_then(split) {
+        return Ok(values);
+    }
+    let head_len = base64_len(header).min(text.len());
+    let (head, rest) = text.split_at(head_len);
+    let head = STANDARD
+        .decode(head)
+        .map_err(|e| format!("the byte count is not base64: {e}"))?;
+    let values = STANDARD
+        .decode(rest)
+        .map_err(|e| format!("the data are not base64: {e}"))?;
+    let count = header_words(&head, header);
+    if count != [values.len() as u64] {
+        return Err(format!(
+            "the header announces {count:?} bytes, but {} follow",
+            values.len()
+        ));
+    }
+    Ok(values)
+}
+
+/// The values of a zlib-compressed binary array: the block header (number
+/// of blocks, block size, size of the last block or 0, compressed size of
+/// each block, `header` bytes each) as one base64 stream, then the blocks
+/// as another.
+fn zlib_decode(text: &[u8], header: usize) -> Result<Vec<u8>, String> {
+    let first = base64_len(3 * header);
+    let start = text.get(..first).ok_or("the block header is cut short")?;
+    let start = STANDARD
+        .decode(start)
+        .map_err(|e| format!("the block header is not base64: {e}"))?;
+    let n_blocks = usize::try_from(header_words(&start, header)[0])
+        .map_err(|_| "the block count does not fit in memory".to_owned())?;
+    let head_len = n_blocks
+        .checked_add(3)
+        .and_then(|n| n.checked_mul(header))
+        .map(base64_len)
+        .filter(|&n| n <= text.len())
+        .ok_or_else(|| format!("the header of {n_blocks} blocks is cut short"))?;
+    let words = STANDARD
+        .decode(&text[..head_len])
+        .map_err(|e| format!("the block header is not base64: {e}"))?;
+    let words = header_words(&words, header);
+    if words.len() < 3 + n_blocks {
+        return Err(format!("the header of {n_blocks} blocks is cut short"));
+    }
+    let (block, last) = (words[1] as usize, words[2] as usize);
+    let blocks = STANDARD
+        .decode(&text[head_len..])
+        .map_err(|e| format!("the compressed blocks are not base64: {e}"))?;
+    let mut values = Vec::new();
+    let mut at = 0usize;
+    for (i, &size) in words[3..].iter().enumerate() {
+        let end = at
+            .checked_add(size as usize)
+            .filter(|&e| e <= blocks.len())
+            .ok_or_else(|| format!("block {i} of {n_blocks} is cut short"))?;
+        let expected = if i + 1 == n_blocks && last != 0 {
+            last
+        } else {
+            block
+        };
+        let before = values.len();
+        flate2::read::ZlibDecoder::new(&blocks[at..end])
+            .read_to_end(&mut values)
+            .map_err(|e| format!("block {i} does not decompress: {e}"))?;
+        if values.len() - before != expected {
+            return Err(format!(
+                "block {i} holds {} bytes, but the header announces {expected}",
+                values.len() - before
+            ));
+        }
+        at = end;
+    }
+    Ok(values)
 }
 
 /// Writes a ParaView collection (`.pvd`) listing the `.vtu` files of a
@@ -471,9 +1104,6 @@ impl std::fmt::Display for Escaped<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use base64::Engine;
-    use nalgebra::Point3;
-    use std::io::Read;
 
     /// Two tetrahedra sharing the face (1, 2, 3).
     fn two_tets() -> TetMesh {
@@ -1010,6 +1640,191 @@ mod tests {
             assert_eq!(err.kind(), io::ErrorKind::InvalidInput, "{err}");
         }
         assert!(!dir.path().join("bad.pvd").exists());
+    }
+
+    /// Two triangles sharing an edge, with coordinates that need all 53
+    /// bits, a subnormal and a negative zero.
+    fn square() -> TriMesh {
+        TriMesh {
+            vertices: vec![
+                Point3::new(0.0, 0.0, 0.0),
+                Point3::new(1.0 / 3.0, 0.0, 1e-310),
+                Point3::new(1.0 / 3.0, 2.0f64.sqrt(), -0.0),
+                Point3::new(0.0, 2.0f64.sqrt(), 7.0 / 11.0),
+            ],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        }
+    }
+
+    #[test]
+    fn surface_round_trip_in_each_encoding() {
+        let mesh = square();
+        let pressure = [1.0, 2.0, 3.0, 4.0];
+        let area = [0.5, 0.25];
+        for encoding in [
+            VtuEncoding::Ascii,
+            VtuEncoding::Binary,
+            VtuEncoding::Compressed,
+        ] {
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("surface.vtu");
+            write_surface_vtu_with(
+                &path,
+                &mesh,
+                &[VtuField {
+                    name: "pressure",
+                    components: 1,
+                    values: &pressure,
+                }],
+                &[VtuField {
+                    name: "area",
+                    components: 1,
+                    values: &area,
+                }],
+                encoding,
+            )
+            .unwrap();
+            let xml = std::fs::read_to_string(&path).unwrap();
+            assert!(xml.contains(r#"<Piece NumberOfPoints="4" NumberOfCells="2">"#));
+            if encoding == VtuEncoding::Ascii {
+                assert_eq!(data_array(&xml, "types").1, ["5", "5"]);
+                assert_eq!(data_array(&xml, "offsets").1, ["3", "6"]);
+                let (_, conn) = array_text(&xml, "connectivity");
+                assert_eq!(conn, "\n0 1 2\n0 2 3\n        ");
+            } else {
+                let compressed = encoding == VtuEncoding::Compressed;
+                assert_eq!(binary_array(&xml, "types", compressed).1, [5, 5]);
+                assert_eq!(le_f64(&binary_array(&xml, "area", compressed).1), area);
+            }
+            let read = read_surface_vtu(&path).unwrap();
+            if encoding == VtuEncoding::Ascii {
+                // ASCII flushes the subnormal to zero.
+                let mut flushed = mesh.clone();
+                flushed.vertices[1].z = 0.0;
+                assert_eq!(read, flushed, "{encoding:?}");
+            } else {
+                assert_eq!(read, mesh, "{encoding:?}");
+                let bits = |m: &TriMesh| -> Vec<u64> {
+                    m.vertices
+                        .iter()
+                        .flat_map(|p| p.coords.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                        .collect()
+                };
+                assert_eq!(bits(&read), bits(&mesh), "bit for bit");
+            }
+        }
+    }
+
+    #[test]
+    fn surface_larger_than_a_zlib_block_round_trips() {
+        // 3 × 8 × 20 000 coordinate bytes: several 32 KiB blocks.
+        let n = 20_000;
+        let vertices: Vec<Point3<f64>> = (0..n + 2)
+            .map(|i| Point3::new(i as f64 * 1e-3, ((i * 7) % 13) as f64, (i % 2) as f64 / 3.0))
+            .collect();
+        let mesh = TriMesh {
+            triangles: (0..n).map(|e| [e, e + 1, e + 2]).collect(),
+            vertices,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("strip.vtu");
+        write_surface_vtu(&path, &mesh, &[], &[]).unwrap();
+        assert_eq!(read_surface_vtu(&path).unwrap(), mesh);
+    }
+
+    #[test]
+    fn surface_errors_name_the_problem() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("tets.vtu");
+        for encoding in [VtuEncoding::Ascii, VtuEncoding::Compressed] {
+            write_vtu_with(&path, &two_tets(), &[], &[], encoding).unwrap();
+            let err = read_surface_vtu(&path).unwrap_err();
+            assert!(
+                matches!(
+                    err,
+                    SurfaceReadError::NotTriangle {
+                        cell: 0,
+                        vtk_type: 10,
+                        ..
+                    }
+                ),
+                "{err}"
+            );
+            let text = err.to_string();
+            assert!(text.starts_with(&path.display().to_string()), "{text}");
+            assert!(text.contains("cell 0 has VTK type 10"), "{text}");
+        }
+
+        let path = dir.path().join("surface.vtu");
+        write_surface_vtu_with(&path, &square(), &[], &[], VtuEncoding::Ascii).unwrap();
+        let xml = std::fs::read_to_string(&path).unwrap();
+        let broken = [
+            (
+                xml.replace("0 2 3\n", "0 2 9\n"),
+                "cell 1 refers to point 9, but the file has 4 points",
+            ),
+            (xml.replace("\n5\n5\n", "\n5\n7\n"), "cell 1 has VTK type 7"),
+            (
+                xml.replace("<Points>", "<Pts>")
+                    .replace("</Points>", "</Pts>"),
+                "no <Points> element",
+            ),
+            (
+                xml.replace(r#"format="ascii""#, r#"format="appended""#),
+                "only inline",
+            ),
+            (xml.replace("3.333", "x.333"), "DataArray \"Points\": value"),
+            (
+                xml.replace(r#"NumberOfPoints="4""#, r#"NumberOfPoints="5""#),
+                "has 12 values, but 5 × 3 were expected",
+            ),
+            (
+                xml.replace("6.363636363636364e-1", "inf"),
+                "point 3: the coordinate inf is not finite",
+            ),
+            (
+                xml.replace("UnstructuredGrid\"", "PolyData\""),
+                "is not \"UnstructuredGrid\"",
+            ),
+        ];
+        for (text, message) in broken {
+            assert_ne!(text, xml, "{message}");
+            std::fs::write(&path, &text).unwrap();
+            let err = read_surface_vtu(&path).unwrap_err().to_string();
+            assert!(err.starts_with(&path.display().to_string()), "{err}");
+            assert!(err.contains(message), "{err} lacks {message}");
+        }
+
+        let empty = TriMesh {
+            vertices: square().vertices,
+            triangles: vec![],
+        };
+        write_surface_vtu(&path, &empty, &[], &[]).unwrap();
+        assert!(matches!(
+            read_surface_vtu(&path),
+            Err(SurfaceReadError::NoTriangles { .. })
+        ));
+
+        let mut bad = square();
+        bad.triangles[1][2] = 4;
+        let err = write_surface_vtu(&path, &bad, &[], &[]).unwrap_err();
+        assert!(
+            err.to_string().contains("triangle 1 refers to vertex 4"),
+            "{err}"
+        );
+        let short = [1.0];
+        let err = write_surface_vtu(
+            &path,
+            &square(),
+            &[],
+            &[VtuField {
+                name: "area",
+                components: 1,
+                values: &short,
+            }],
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("2 triangles"), "{err}");
     }
 
     #[test]
