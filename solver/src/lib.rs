@@ -7,6 +7,7 @@
 //!
 //! Units are SI throughout (m, kg, s, Pa).
 
+pub mod anatomy;
 pub mod contact;
 pub mod fem;
 pub mod mesh;
