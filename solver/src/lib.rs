@@ -11,4 +11,5 @@ pub mod anatomy;
 pub mod contact;
 pub mod fem;
 pub mod mesh;
+pub mod pbd;
 pub mod sph;
