@@ -122,6 +122,15 @@ pub enum CaseKind {
     /// An SPH liquid layer at rest on a wall under gravity: hydrostatic
     /// pressure, and stillness.
     SphHydrostatic,
+    /// An XPBD hanging chain against its static solution, over substeps
+    /// and Gauss–Seidel passes.
+    PbdChain,
+    /// One valve deployed in an aorta by XPBD, with the checks its CFD
+    /// domain must pass.
+    PbdDeployment,
+    /// A seeded batch of valve placements, each a checked domain, timed
+    /// against the wall's vertex count.
+    PbdBatch,
 }
 
 impl CaseKind {
@@ -145,6 +154,9 @@ impl CaseKind {
             CaseKind::SphDamBreak => "sph-dam-break",
             CaseKind::SphTaylorGreen => "sph-taylor-green",
             CaseKind::SphHydrostatic => "sph-hydrostatic",
+            CaseKind::PbdChain => "pbd-chain",
+            CaseKind::PbdDeployment => "pbd-deployment",
+            CaseKind::PbdBatch => "pbd-batch",
         }
     }
 }
@@ -234,6 +246,11 @@ pub struct CaseFile {
     pub taylor_green: Option<crate::verification::sph::taylor_green::TaylorGreenSpec>,
     /// For `sph-hydrostatic` cases.
     pub column: Option<crate::verification::sph::hydrostatic::ColumnSpec>,
+    /// For `pbd-chain` cases.
+    pub chain: Option<crate::verification::pbd::chain::ChainSpec>,
+    /// For `pbd-deployment` and `pbd-batch` cases: aorta, valve, wall and
+    /// placements.
+    pub deployment: Option<crate::verification::pbd::DeploymentSpec>,
     /// Outputs of an external code that solved the same problem on the
     /// same meshes, to compare with level by level.
     pub external: Option<ExternalSpec>,
@@ -894,6 +911,14 @@ pub fn parse(path: &Path, source: String, tier: Tier) -> Result<Case, CaseError>
         }
         CaseKind::SphHydrostatic => {
             crate::verification::sph::hydrostatic::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::PbdChain => {
+            crate::verification::pbd::chain::setup(path, &source, &file)?;
+            (Vec::new(), None)
+        }
+        CaseKind::PbdDeployment | CaseKind::PbdBatch => {
+            crate::verification::pbd::scene(path, &source, &file)?;
             (Vec::new(), None)
         }
         CaseKind::ClinicalComparison => {

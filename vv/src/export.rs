@@ -36,6 +36,13 @@ pub fn export(case: &Case, out: &Path) -> Result<(), String> {
         | CaseKind::SphHydrostatic => {
             return crate::verification::sph::lammps::export(case, out);
         }
+        CaseKind::PbdChain | CaseKind::PbdDeployment | CaseKind::PbdBatch => {
+            return Err(format!(
+                "{}: a {} case has no external-code problem to export",
+                case.path.display(),
+                case.file.kind.as_str()
+            ));
+        }
         _ => {}
     }
     let mut levels = Vec::new();
@@ -153,7 +160,10 @@ pub fn export(case: &Case, out: &Path) -> Result<(), String> {
         | CaseKind::SphCouette
         | CaseKind::SphDamBreak
         | CaseKind::SphTaylorGreen
-        | CaseKind::SphHydrostatic => {
+        | CaseKind::SphHydrostatic
+        | CaseKind::PbdChain
+        | CaseKind::PbdDeployment
+        | CaseKind::PbdBatch => {
             unreachable!("has no (E, ν) material: rejected above")
         }
     }

@@ -243,6 +243,9 @@ fn run_case(c: &case::Case, out: &Path, progress: &dyn Fn(&str)) -> Result<CaseR
         CaseKind::SphDamBreak => crate::verification::sph::dam_break::run(c, out, progress)?,
         CaseKind::SphTaylorGreen => crate::verification::sph::taylor_green::run(c, out, progress)?,
         CaseKind::SphHydrostatic => crate::verification::sph::hydrostatic::run(c, out, progress)?,
+        CaseKind::PbdChain => crate::verification::pbd::chain::run(c, out, progress)?,
+        CaseKind::PbdDeployment => crate::verification::pbd::deployment::run(c, out, progress)?,
+        CaseKind::PbdBatch => crate::verification::pbd::batch::run(c, out, progress)?,
     };
     Ok(CaseResult {
         name: c.file.name.clone(),

@@ -96,6 +96,9 @@ pub struct Deployed {
     /// The largest distance between a loop vertex and the wall vertex sewn
     /// to it, before the join closes it [m].
     pub sewing_gap: f64,
+    /// The largest motion of a particle in the last settling step, over
+    /// the wall's mean edge length: how still the wall was at the end.
+    pub residual: f64,
     /// Whether each wall triangle lies (at rest) in the strip between the
     /// valve's two loops, which the domain leaves out.
     pub strip: Vec<bool>,
@@ -270,6 +273,7 @@ pub fn deploy(
     }
     body.set_scale(1.0);
     attach(&mut constraints, 1.0);
+    let mut residual = f64::INFINITY;
     for _ in 0..settings.settle_steps {
         let report = xpbd::step(
             &mut particles,
@@ -280,7 +284,8 @@ pub fn deploy(
             &mut workspace,
         )?;
         steps += 1;
-        if report.largest_motion < settings.tolerance * h {
+        residual = report.largest_motion / h;
+        if residual < settings.tolerance {
             break;
         }
     }
@@ -371,6 +376,7 @@ pub fn deploy(
         steps,
         free: sub_free.iter().filter(|&&f| f).count(),
         sewing_gap,
+        residual,
         strip,
     })
 }

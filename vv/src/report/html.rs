@@ -157,6 +157,14 @@ fn case_section(
         page.push_str(&format!("<h3>{}</h3>\n", esc(&curve.title)));
         figure_block(page, &super::curve_plot::curve_stem(&case.name, curve), dir)?;
     }
+    // Pictures a case drew itself (domains, geometry) are shown too.
+    for picture in case.artifacts.iter().filter(|a| a.kind == "png") {
+        page.push_str(&format!(
+            "<figure><img src=\"{0}\" alt=\"{1}\" style=\"max-width:100%\"><figcaption>{1}</figcaption></figure>\n",
+            esc(&picture.path),
+            esc(&picture.description)
+        ));
+    }
     if let Some(a) = &case.external {
         super::external::agreement_html(page, a);
     }

@@ -167,6 +167,14 @@ pub fn write_markdown(run: &RunResults, dir: &Path) -> Result<(), ReportError> {
                 super::curve_plot::curve_stem(&case.name, curve)
             ));
         }
+        // Pictures a case drew itself (domains, geometry) are shown too.
+        for picture in case.artifacts.iter().filter(|a| a.kind == "png") {
+            out.push_str(&format!(
+                "\n![{}]({})\n",
+                md(&picture.description),
+                picture.path
+            ));
+        }
         if let Some(a) = &case.external {
             super::external::agreement_markdown(&mut out, a);
         }

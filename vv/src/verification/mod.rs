@@ -9,6 +9,7 @@ pub mod gci;
 pub mod lame;
 pub mod linear_elastic_mms;
 pub mod mms;
+pub mod pbd;
 pub mod rigid_rotation;
 pub mod sph;
 pub mod uniaxial;
@@ -79,11 +80,14 @@ pub fn solve_case_level(
         | CaseKind::SphCouette
         | CaseKind::SphDamBreak
         | CaseKind::SphTaylorGreen
-        | CaseKind::SphHydrostatic => Err(CaseError::new(
+        | CaseKind::SphHydrostatic
+        | CaseKind::PbdChain
+        | CaseKind::PbdDeployment
+        | CaseKind::PbdBatch => Err(CaseError::new(
             &case.path,
             "",
             None,
-            "a uniaxial-stretch, rigid-rotation, contact or SPH case builds its own geometry; it has no mesh level to solve",
+            "a uniaxial-stretch, rigid-rotation, contact, SPH or PBD case builds its own geometry; it has no mesh level to solve",
         )),
     }
 }
