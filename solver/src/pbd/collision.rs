@@ -165,9 +165,10 @@ impl SurfaceRays {
     /// within `max_distance`, either side of the triangles.
     ///
     /// A ray through a vertex or along an edge can slip between the
-    /// triangles there in floating point; such a miss is retried with the
-    /// direction tilted by 1e-9 rad about each of two axes across it, which
-    /// moves the hit by far less than any triangle.
+    /// triangles there in floating point and miss them, or hit a farther
+    /// wall instead. So three rays are cast, the ray itself and two tilted
+    /// by 1e-9 rad about axes across it (which moves a hit by far less
+    /// than any triangle), and the nearest hit of the three is taken.
     pub fn cast(
         &self,
         origin: &Point3<f64>,
@@ -181,9 +182,12 @@ impl SurfaceRays {
         };
         let u = direction.cross(&seed).normalize();
         let v = direction.cross(&u);
-        [Vector3::zeros(), u, v, -u, -v].iter().find_map(|tilt| {
-            self.cast_once(origin, &(direction + 1e-9 * tilt).normalize(), max_distance)
-        })
+        [Vector3::zeros(), u + v, u - v]
+            .iter()
+            .filter_map(|tilt| {
+                self.cast_once(origin, &(direction + 1e-9 * tilt).normalize(), max_distance)
+            })
+            .min_by(|a, b| a.distance.total_cmp(&b.distance))
     }
 
     fn cast_once(

@@ -643,6 +643,28 @@ mod tests {
         assert!(e.to_string().contains("40.0 mm"), "{e}");
     }
 
+    /// The pressure load f_k = p Σ A_T n_T/3 on a closed surface sums to
+    /// zero and does the work Σ f_k·x_k = 3 p V (the divergence theorem,
+    /// exact for flat triangles), on the parametric aorta's wall.
+    #[test]
+    fn pressure_forces_balance_and_do_the_enclosed_volumes_work() {
+        let a = generate(&AortaParams::default().with_resolution(24)).unwrap();
+        let n = a.wall.n_vertices();
+        let p = Particles::at_rest(a.wall.vertices.clone(), &vec![1.0; n], &vec![true; n]);
+        let pressure = 1e4;
+        let f = pressure_forces(&a.wall.triangles, &p, pressure);
+        let total: Vector3<f64> = f.iter().sum();
+        let scale = pressure * a.wall.enclosed_volume().powf(2.0 / 3.0);
+        assert!(total.norm() < 1e-12 * scale, "{total}");
+        let work: f64 = f
+            .iter()
+            .zip(&p.position)
+            .map(|(f, x)| f.dot(&x.coords))
+            .sum();
+        let exact = 3.0 * pressure * a.wall.enclosed_volume();
+        assert!((work / exact - 1.0).abs() < 1e-12, "{work} against {exact}");
+    }
+
     /// A placement off the centre-line is an error naming s.
     #[test]
     fn a_placement_outside_the_centre_line_is_refused() {

@@ -97,7 +97,9 @@ pub fn radius_at(
     let reach = 10.0 * centreline.length();
     let mut sum = 0.0;
     for k in 0..rays {
-        let phi = std::f64::consts::TAU * k as f64 / rays as f64;
+        // Offset by an irrational fraction of a step, so the rays do not
+        // run through the vertices of a regularly meshed ring.
+        let phi = std::f64::consts::TAU * (k as f64 + 0.381_966) / rays as f64;
         let d = phi.cos() * frame.normal + phi.sin() * frame.binormal;
         sum += wall
             .cast(&f, &d, reach)

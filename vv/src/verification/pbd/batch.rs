@@ -287,6 +287,42 @@ pub fn run(case: &Case, out: &Path, progress: &dyn Fn(&str)) -> Result<Outcome, 
             gci: vec![],
         });
     }
+    let checked_rows: Vec<(usize, &Validity)> = drawn
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| r.result.as_ref().ok().map(|(_, v, _)| (i, v)))
+        .collect();
+    plots.push(Plot {
+        name: "domain-checks".into(),
+        title: "The checks of each domain of the batch".into(),
+        x_label: "placement [1]".into(),
+        y_label: "value [1]".into(),
+        log_x: false,
+        log_y: false,
+        series: vec![
+            PlotSeries {
+                label: "clearance / margin (≥ 0: no wall vertex inside the valve)".into(),
+                x: checked_rows.iter().map(|(i, _)| *i as f64).collect(),
+                y: checked_rows
+                    .iter()
+                    .map(|(_, v)| v.clearance / margin)
+                    .collect(),
+                style: SeriesStyle::Points,
+            },
+            PlotSeries {
+                label: "largest edge strain".into(),
+                x: checked_rows.iter().map(|(i, _)| *i as f64).collect(),
+                y: checked_rows.iter().map(|(_, v)| v.largest_strain).collect(),
+                style: SeriesStyle::Points,
+            },
+            PlotSeries {
+                label: "decay: displacement at the region's rim / largest".into(),
+                x: checked_rows.iter().map(|(i, _)| *i as f64).collect(),
+                y: checked_rows.iter().map(|(_, v)| v.decay).collect(),
+                style: SeriesStyle::Points,
+            },
+        ],
+    });
     plots.push(Plot {
         name: "domain-times".into(),
         title: "Time of each domain of the batch".into(),

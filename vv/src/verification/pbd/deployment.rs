@@ -26,7 +26,7 @@ use std::path::Path;
 use std::time::Instant;
 use tavi_solver::pbd::collision::SurfaceRays;
 use tavi_solver::pbd::deploy::{Deployed, Validity, deploy, validate};
-use tavi_solver::pbd::placement::Placement;
+use tavi_solver::pbd::placement::{Placement, radius_at};
 use tavi_solver::pbd::valve::Valve;
 
 /// The placement a spec asks for: its own s, or the automatic one.
@@ -166,7 +166,7 @@ pub fn run(case: &Case, out: &Path, progress: &dyn Fn(&str)) -> Result<Outcome, 
     let keep: Vec<usize> = (0..distance.len())
         .filter(|&k| distance[k] < 1.5 * scene.settings.region)
         .collect();
-    let plots = vec![Plot {
+    let mut plots = vec![Plot {
         name: "displacement-decay".into(),
         title: "Wall displacement against distance from the valve's origin".into(),
         x_label: "distance from the valve's origin / region radius [1]".into(),
@@ -183,6 +183,7 @@ pub fn run(case: &Case, out: &Path, progress: &dyn Fn(&str)) -> Result<Outcome, 
             style: SeriesStyle::Points,
         }],
     }];
+    plots.push(radius_plot(&scene, &valve, &placement).map_err(fail)?);
     Ok(Outcome {
         quantities,
         studies: vec![],
@@ -190,5 +191,47 @@ pub fn run(case: &Case, out: &Path, progress: &dyn Fn(&str)) -> Result<Outcome, 
         comparisons: vec![],
         external: None,
         plots,
+    })
+}
+
+/// The wall's mean radius about the centre-line along s (the radius the
+/// automatic placement looks for a narrowest section of), with the valve's
+/// sewing ring marked where it was placed.
+fn radius_plot(scene: &Scene, valve: &Valve, placement: &Placement) -> Result<Plot, String> {
+    let line = &scene.aorta.centreline;
+    let rays = SurfaceRays::new(&scene.aorta.wall).map_err(|e| e.to_string())?;
+    let s = line.parameters();
+    // The end points lie on the caps.
+    let inner = &s[1..s.len() - 1];
+    let radius = inner
+        .iter()
+        .map(|&s| radius_at(line, &rays, s, 16).map(|r| r * 1e3))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let ring = placement.s + valve.ring_height() / line.length();
+    Ok(Plot {
+        name: "centreline-radius".into(),
+        title: "Mean wall radius along the centre-line".into(),
+        x_label: "s [1]".into(),
+        y_label: "radius [mm]".into(),
+        log_x: false,
+        log_y: false,
+        series: vec![
+            PlotSeries {
+                label: "wall, mean over 16 rays in the normal plane".into(),
+                x: inner.to_vec(),
+                y: radius,
+                style: SeriesStyle::Line,
+            },
+            PlotSeries {
+                label: format!(
+                    "the valve's sewing ring, radius {:.2} mm",
+                    valve.annulus_radius() * 1e3
+                ),
+                x: vec![ring],
+                y: vec![valve.annulus_radius() * 1e3],
+                style: SeriesStyle::Points,
+            },
+        ],
     })
 }
