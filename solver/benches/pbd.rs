@@ -12,37 +12,7 @@ use tavi_solver::anatomy::aorta::{AortaParams, generate};
 use tavi_solver::pbd::collision::SurfaceRays;
 use tavi_solver::pbd::deploy::{DeploySettings, deploy};
 use tavi_solver::pbd::placement::Placement;
-use tavi_solver::pbd::sewing::Sewing;
 use tavi_solver::pbd::valve::{ValveParams, surgical_valve};
-use tavi_solver::pbd::xpbd::{Compliance, Settings};
-
-/// The settings of `cases/pbd/deployment.toml`.
-fn settings() -> DeploySettings {
-    DeploySettings {
-        sewing: Sewing::Refinement,
-        region: 0.025,
-        smallest_start: 0.6,
-        growth_steps: 20,
-        settle_steps: 40,
-        tolerance: 1e-3,
-        xpbd: Settings {
-            time_step: 1e-3,
-            substeps: 1,
-            iterations: 2,
-            damping: 0.1,
-            margin: 5e-5,
-        },
-        compliance: Compliance {
-            distance: 1.0 / 2000.0,
-            bending: 1.0 / 1.3e-3,
-            area: 1e-6 / 2000.0,
-            attachment: 0.0,
-        },
-        density: 1060.0,
-        thickness: 0.002,
-        pressure: 0.0,
-    }
-}
 
 fn domains(c: &mut Criterion) {
     let mut group = c.benchmark_group("pbd_domain");
@@ -60,7 +30,7 @@ fn domains(c: &mut Criterion) {
             .unwrap();
         let n = a.wall.n_vertices();
         group.throughput(Throughput::Elements(n as u64));
-        let s = settings();
+        let s = DeploySettings::default();
         group.bench_with_input(BenchmarkId::new("deploy", n), &n, |b, _| {
             b.iter(|| deploy(&a.wall, &fixed, &a.centreline, &valve, &at, &s).unwrap())
         });

@@ -352,34 +352,17 @@ fn wall_radius(p: &AortaParams, z: f64, theta: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::collections::HashMap;
 
-    /// Asserts every directed edge occurs once and its reverse once (closed,
-    /// consistently oriented, edge-manifold); returns the Euler
-    /// characteristic V − E + F.
+    /// Asserts the wall is closed, manifold and consistently oriented;
+    /// returns its Euler characteristic V − E + F (E = 3F/2 when closed).
     fn assert_closed_oriented(mesh: &TriMesh) -> i64 {
-        let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
-        for t in &mesh.triangles {
-            assert!(t[0] != t[1] && t[1] != t[2] && t[2] != t[0], "{t:?}");
-            for k in 0..3 {
-                *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
-            }
-        }
-        for (&(a, b), &count) in &directed {
-            assert_eq!(count, 1, "directed edge ({a}, {b}) repeated");
-            assert_eq!(directed.get(&(b, a)), Some(&1), "edge ({a}, {b}) open");
-        }
-        mesh.vertices.len() as i64 - (directed.len() / 2) as i64 + mesh.triangles.len() as i64
+        assert_eq!(crate::mesh::surface::check_closed(mesh), Ok(()));
+        let f = mesh.triangles.len() as i64;
+        mesh.vertices.len() as i64 - 3 * f / 2 + f
     }
 
     fn volume(mesh: &TriMesh) -> f64 {
-        mesh.triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| mesh.vertices[i].coords);
-                a.dot(&b.cross(&c)) / 6.0
-            })
-            .sum()
+        mesh.enclosed_volume()
     }
 
     fn uniform(radius: f64, arch_angle: f64) -> AortaParams {

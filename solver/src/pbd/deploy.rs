@@ -48,6 +48,40 @@ pub struct DeploySettings {
     pub pressure: f64,
 }
 
+impl Default for DeploySettings {
+    /// The settings of the `pbd` cases: refinement sewing; a simplified
+    /// wall of E t = 2000 N/m and D = 1.3 mN m (a 2 mm wall of E ≈ 1 MPa),
+    /// 1060 kg/m³; a region of 25 mm; 20 growth steps and up to 40
+    /// settling steps of 1 ms, one substep of two passes; a 0.05 mm margin.
+    /// The area compliance is that of a triangle of 1 mm² at E t.
+    fn default() -> DeploySettings {
+        DeploySettings {
+            sewing: Sewing::Refinement,
+            region: 0.025,
+            smallest_start: 0.6,
+            growth_steps: 20,
+            settle_steps: 40,
+            tolerance: 1e-3,
+            xpbd: Settings {
+                time_step: 1e-3,
+                substeps: 1,
+                iterations: 2,
+                damping: 0.1,
+                margin: 5e-5,
+            },
+            compliance: Compliance {
+                distance: 1.0 / 2000.0,
+                bending: 1.0 / 1.3e-3,
+                area: 1e-6 / 2000.0,
+                attachment: 0.0,
+            },
+            density: 1060.0,
+            thickness: 0.002,
+            pressure: 0.0,
+        }
+    }
+}
+
 /// Why a deployment failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DeployError {
@@ -256,33 +290,30 @@ pub fn deploy(
             })
             .collect();
     };
+    let mut advance =
+        |particles: &mut Particles, constraints: &Constraints, body: &RigidSurface| {
+            xpbd::step(
+                particles,
+                constraints,
+                &force,
+                Some((body, &candidates)),
+                &settings.xpbd,
+                &mut workspace,
+            )
+        };
     for g in 0..settings.growth_steps {
         let scale =
             start_scale + (1.0 - start_scale) * (g + 1) as f64 / settings.growth_steps as f64;
         body.set_scale(scale);
         attach(&mut constraints, scale);
-        xpbd::step(
-            &mut particles,
-            &constraints,
-            &force,
-            Some((&body, &candidates)),
-            &settings.xpbd,
-            &mut workspace,
-        )?;
+        advance(&mut particles, &constraints, &body)?;
         steps += 1;
     }
     body.set_scale(1.0);
     attach(&mut constraints, 1.0);
     let mut residual = f64::INFINITY;
     for _ in 0..settings.settle_steps {
-        let report = xpbd::step(
-            &mut particles,
-            &constraints,
-            &force,
-            Some((&body, &candidates)),
-            &settings.xpbd,
-            &mut workspace,
-        )?;
+        let report = advance(&mut particles, &constraints, &body)?;
         steps += 1;
         residual = report.largest_motion / h;
         if residual < settings.tolerance {
@@ -537,27 +568,8 @@ mod tests {
     fn settings(sewing: Sewing) -> DeploySettings {
         DeploySettings {
             sewing,
-            region: 0.025,
-            smallest_start: 0.6,
-            growth_steps: 20,
             settle_steps: 100,
-            tolerance: 1e-3,
-            xpbd: Settings {
-                time_step: 1e-3,
-                substeps: 1,
-                iterations: 2,
-                damping: 0.1,
-                margin: 5e-5,
-            },
-            compliance: Compliance {
-                distance: 1.0 / 2000.0,
-                bending: 1.0 / 1.3e-3,
-                area: 1e-6 / 2000.0,
-                attachment: 0.0,
-            },
-            density: 1060.0,
-            thickness: 0.002,
-            pressure: 0.0,
+            ..DeploySettings::default()
         }
     }
 

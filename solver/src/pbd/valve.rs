@@ -287,68 +287,15 @@ fn area_centroid(mesh: &TriMesh) -> Vector3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::collections::{HashMap, HashSet};
-
-    fn directed_edges(mesh: &TriMesh) -> HashMap<(usize, usize), usize> {
-        let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
-        for t in &mesh.triangles {
-            for k in 0..3 {
-                *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
-            }
-        }
-        directed
-    }
-
-    fn volume(mesh: &TriMesh) -> f64 {
-        mesh.triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| mesh.vertices[i].coords);
-                a.dot(&b.cross(&c)) / 6.0
-            })
-            .sum()
-    }
-
-    /// Boundary loops from the directed edges whose reverse is missing.
-    fn boundary_loops(mesh: &TriMesh) -> Vec<Vec<usize>> {
-        let directed = directed_edges(mesh);
-        assert!(
-            directed.values().all(|&c| c == 1),
-            "inconsistent orientation"
-        );
-        let mut next: HashMap<usize, usize> = HashMap::new();
-        for &(a, b) in directed.keys() {
-            if !directed.contains_key(&(b, a)) {
-                assert!(next.insert(a, b).is_none(), "boundary vertex {a} pinched");
-            }
-        }
-        let mut seen = HashSet::new();
-        let mut loops = Vec::new();
-        let mut starts: Vec<usize> = next.keys().copied().collect();
-        starts.sort_unstable();
-        for start in starts {
-            if seen.contains(&start) {
-                continue;
-            }
-            let mut l = vec![start];
-            seen.insert(start);
-            let mut v = next[&start];
-            while v != start {
-                assert!(seen.insert(v), "boundary is not a set of loops");
-                l.push(v);
-                v = next[&v];
-            }
-            loops.push(l);
-        }
-        loops
-    }
+    use crate::mesh::surface::{boundary_loops, check_closed};
+    use std::collections::HashSet;
 
     #[test]
     fn surface_has_two_boundary_loops_on_the_annulus() {
         let params = ValveParams::default();
         let v = surgical_valve(&params).unwrap();
         let d = params.size;
-        let loops = boundary_loops(&v.surface);
+        let loops = boundary_loops(&v.surface).unwrap();
         assert_eq!(loops.len(), 2);
         let sets: Vec<HashSet<usize>> = loops.iter().map(|l| l.iter().copied().collect()).collect();
         let inflow: HashSet<usize> = v.inflow.iter().copied().collect();
@@ -390,13 +337,10 @@ mod tests {
                 v.solid.triangles[..v.surface.triangles.len()],
                 v.surface.triangles
             );
-            let directed = directed_edges(&v.solid);
-            for (&(a, b), &count) in &directed {
-                assert_eq!(count, 1);
-                assert_eq!(directed.get(&(b, a)), Some(&1), "edge ({a}, {b}) open");
-            }
-            let euler = v.solid.vertices.len() as i64 - (directed.len() / 2) as i64
-                + v.solid.triangles.len() as i64;
+            assert_eq!(check_closed(&v.solid), Ok(()));
+            let edges = 3 * v.solid.triangles.len() / 2;
+            let euler =
+                v.solid.vertices.len() as i64 - edges as i64 + v.solid.triangles.len() as i64;
             assert_eq!(euler, 0, "a swept closed profile is a torus");
 
             // Pappus: V = ∫dθ ∫∫ r dr dz. The ring contributes
@@ -406,7 +350,7 @@ mod tests {
             let (r_o, r_i, w) = (OUTER_RADIUS * d, INNER_RADIUS * d, STENT_THICKNESS * d);
             let exact = PI * (r_o * r_o - r_i * r_i) * RING_HEIGHT * d
                 + PI * ((r_i + w).powi(2) - r_i * r_i) * (POST_HEIGHT - SCALLOP_DEPTH / 2.0) * d;
-            let vol = volume(&v.solid);
+            let vol = v.solid.enclosed_volume();
             assert!(vol > 0.0);
             // Inscribed polygons lose 1 − sin(Δθ)/Δθ ≈ Δθ²/6 of the area;
             // allow twice that, Δθ²/3 (0.14 % at around = 96).

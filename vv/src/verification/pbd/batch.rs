@@ -94,15 +94,7 @@ pub fn run(case: &Case, out: &Path, progress: &dyn Fn(&str)) -> Result<Outcome, 
         crate::units::Dimension::LENGTH,
     )?;
     let valve = build_valve(&f, &scene.valve, &spec.valve.size)?;
-    let automatic = PlacementSpec {
-        s: None,
-        search: None,
-        rotation_degrees: 0.0,
-        tilt_degrees: 0.0,
-        offset: None,
-        size: None,
-    };
-    let base = resolve(&scene, &f, &automatic, &valve)
+    let base = resolve(&scene, &f, &PlacementSpec::automatic(), &valve)
         .map_err(|e| fail(format!("the automatic placement: {e}")))?;
 
     // Drawn in order from one stream, so the batch is a function of the seed.

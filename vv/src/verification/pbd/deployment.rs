@@ -118,18 +118,12 @@ pub fn run(case: &Case, out: &Path, progress: &dyn Fn(&str)) -> Result<Outcome, 
     let (spec, f) = spec(&case.path, &case.source, &case.file)?;
     let fail = |e: String| CaseError::new(&case.path, "", None, e);
     let valve = build_valve(&f, &scene.valve, &spec.valve.size)?;
-    let default = super::PlacementSpec {
-        s: None,
-        search: None,
-        rotation_degrees: 0.0,
-        tilt_degrees: 0.0,
-        offset: None,
-        size: None,
-    };
     let placement = resolve(
         &scene,
         &f,
-        spec.placement.as_ref().unwrap_or(&default),
+        spec.placement
+            .as_ref()
+            .unwrap_or(&super::PlacementSpec::automatic()),
         &valve,
     )
     .map_err(fail)?;

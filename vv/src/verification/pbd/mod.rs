@@ -123,6 +123,20 @@ pub struct PlacementSpec {
     pub size: Option<Spanned<String>>,
 }
 
+impl PlacementSpec {
+    /// The automatic placement, nothing turned or moved.
+    pub fn automatic() -> PlacementSpec {
+        PlacementSpec {
+            s: None,
+            search: None,
+            rotation_degrees: 0.0,
+            tilt_degrees: 0.0,
+            offset: None,
+            size: None,
+        }
+    }
+}
+
 /// An aorta ready for deployment.
 #[derive(Clone, Debug)]
 pub struct Aorta {
@@ -198,12 +212,12 @@ pub fn scene(path: &Path, source: &str, file: &CaseFile) -> Result<Scene, CaseEr
         smallest_start: f.number_in(&w.smallest_start, "wall.smallest_start", 0.05, 1.0)?,
         growth_steps: f.count_in(&w.growth_steps, "wall.growth_steps", 1, 100_000)?,
         settle_steps: f.count_in(&w.settle_steps, "wall.settle_steps", 0, 100_000)?,
-        tolerance: 1e-4,
+        tolerance: DeploySettings::default().tolerance,
         xpbd: Settings {
             time_step: f.positive(&w.time_step, "wall.time_step", Dimension::TIME)?,
             substeps: f.count_in(&w.substeps, "wall.substeps", 1, 1000)?,
             iterations: f.count_in(&w.passes, "wall.passes", 1, 1000)?,
-            damping: 0.1,
+            damping: DeploySettings::default().xpbd.damping,
             margin,
         },
         compliance: Compliance {
