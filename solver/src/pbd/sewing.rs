@@ -1,30 +1,37 @@
 //! Sewing the valve's two free edge loops to the wall, and joining wall
 //! and valve into one CFD domain surface.
 //!
-//! As in the paper, a ray is cast radially from every loop vertex v_i of
-//! the valve, along a × e_i (a the valve's axis, e_i the loop's direction at
-//! v_i), towards the wall. Both of the paper's alternatives are here:
+//! As in the paper, a ray is cast radially outward for every loop vertex
+//! v_i of the valve, along a × e_i (a the valve's axis, e_i the loop's
+//! direction at v_i), from the axis at v_i's height, so it finds the wall
+//! whether v_i is inside it yet or not. Both of the paper's alternatives
+//! are here:
 //! - [`Sewing::NearestVertex`]: v_i is tied by a zero-length distance
 //!   constraint to the wall vertex nearest the hit. Several valve vertices
 //!   may share one wall vertex, so the wall's topology is left as it was and
-//!   the loops are embedded only after the deformation.
-//! - [`Sewing::Refinement`]: the hit triangle is split at the hit (or the
-//!   hit edge, or a vertex within a fraction of an edge is taken), so every
-//!   v_i gets a wall vertex w_i of its own before the deformation.
+//!   the loops are embedded only after the deformation, for the domain.
+//! - [`Sewing::Refinement`]: every v_i gets a wall vertex w_i of its own
+//!   before the deformation: a vertex within 0.4 of an edge length of the
+//!   hit is moved onto it, or else the hit edge or triangle is split there.
 //!
 //! The paper's refinement sometimes needed manual repair of a face or two.
-//! Here the topology clean-up is exact: each loop edge (w_i, w_{i+1}) is
-//! recovered by flipping the edges that cross it, in the chart of the
-//! cylinder about the valve's axis (angle × radius, axial position), where
-//! the wall near the ring is a planar triangulation. There, flipping a
-//! crossing edge whose quadrilateral is convex always makes progress and
-//! ends with the segment as an edge (Sloan 1993, the edge recovery of
-//! constrained Delaunay triangulation). A wall vertex lying nearly on a
-//! loop is first moved along the axis, off it, so no segment runs through
-//! a vertex. With both loops embedded, the wall between them (the strip
-//! the sewing ring covers) is cut out, the valve's surface is put in its
-//! place with w_i identified with v_i, and the result is a closed,
-//! consistently oriented surface when the wall was one.
+//! Here the topology clean-up works in the chart of the cylinder about the
+//! valve's axis (angle × radius, axial position), where the wall near the
+//! ring is a planar triangulation:
+//! - a wall vertex lying nearly on a loop segment is moved along the axis,
+//!   off it;
+//! - each loop edge (w_i, w_{i+1}) is recovered by flipping the edges that
+//!   cross it. Flipping a crossing edge whose quadrilateral is convex always
+//!   makes progress and ends with the segment as an edge (Sloan 1993, the
+//!   edge recovery of constrained Delaunay triangulation);
+//! - the band around the loops is then flipped towards the constrained
+//!   Delaunay triangulation, undoing the slivers the insertions left.
+//!
+//! No move is made that would turn a triangle over in the chart. With both
+//! loops embedded, the wall between them (the strip the sewing ring covers)
+//! is cut out, the valve's surface is put in its place with w_i identified
+//! with v_i, and the result is a closed, consistently oriented surface when
+//! the wall was one.
 
 use super::collision::{Hit, SurfaceRays};
 use super::placement::Pose;
