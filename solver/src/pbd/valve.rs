@@ -107,31 +107,6 @@ pub struct Valve {
 }
 
 impl Valve {
-    /// The valve scaled uniformly about its origin by `factor` (> 0), as
-    /// when a valve that fits is grown to its final size; the centre of
-    /// gravity stays at the origin.
-    ///
-    /// # Panics
-    /// If `factor` is not positive and finite (a negative factor would turn
-    /// the surfaces inside out).
-    pub fn scaled(&self, factor: f64) -> Valve {
-        assert!(
-            factor > 0.0 && factor.is_finite(),
-            "valve scale factor {factor} must be positive and finite"
-        );
-        let scale = |m: &TriMesh| TriMesh {
-            vertices: m.vertices.iter().map(|p| p * factor).collect(),
-            triangles: m.triangles.clone(),
-        };
-        Valve {
-            surface: scale(&self.surface),
-            inflow: self.inflow.clone(),
-            outflow: self.outflow.clone(),
-            solid: scale(&self.solid),
-            size: self.size * factor,
-        }
-    }
-
     /// Radius of the two loops, R_o = [`OUTER_RADIUS`]·D at the current
     /// size: where the valve meets the aortic wall.
     pub fn annulus_radius(&self) -> f64 {
@@ -405,29 +380,6 @@ mod tests {
             .map(|p| p.z)
             .fold(f64::MIN, f64::max);
         assert!(top > 0.0);
-    }
-
-    #[test]
-    fn scaling_changes_lengths_by_the_factor() {
-        let v = surgical_valve(&ValveParams::default()).unwrap();
-        let factor = 20.0 / 21.0;
-        let s = v.scaled(factor);
-        assert!((s.size - 0.020).abs() < 1e-15);
-        assert!((s.annulus_radius() - 0.010).abs() < 1e-15);
-        assert_eq!(s.surface.triangles, v.surface.triangles);
-        assert_eq!(s.inflow, v.inflow);
-        let n = v.surface.vertices.len();
-        for (a, b) in [(0, n - 1), (3, n / 2), (v.inflow[5], v.outflow[40])] {
-            let before = (v.surface.vertices[a] - v.surface.vertices[b]).norm();
-            let after = (s.surface.vertices[a] - s.surface.vertices[b]).norm();
-            assert!((after - factor * before).abs() < 1e-15);
-        }
-        assert!(area_centroid(&s.surface).norm() < 1e-12 * s.size);
-        assert_eq!(s.solid.vertices, s.surface.vertices);
-        for &i in &s.outflow {
-            let p = s.surface.vertices[i];
-            assert!((p.x.hypot(p.y) - 0.010).abs() < 1e-12 * s.size);
-        }
     }
 
     #[test]

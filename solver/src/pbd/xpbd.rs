@@ -102,9 +102,10 @@ pub struct Attachment {
     pub target: Point3<f64>,
 }
 
-/// Compliances α of each kind, the inverse stiffnesses of U = C²/(2α):
-/// distance [m/N], bending [1/(N m)] (per radian²), area [1/(N m³)]…
-/// in the units that make C²/α an energy. Zero makes a constraint rigid.
+/// Compliances α of each kind, the inverse stiffnesses of U = C²/(2α), in
+/// the units that make C²/α an energy: distance [m/N], bending [1/(N m)]
+/// (per radian²), area [m³/N], attachment [m/N]. Zero makes a constraint
+/// rigid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Compliance {
     pub distance: f64,
