@@ -202,3 +202,34 @@ why = "A count."
         rows[5]
     );
 }
+
+/// The shipped batch as the default suite runs it: fifty drawn placements,
+/// every one a valid domain in the table, a picture, and the scaling study
+/// reaching a wall of about 50k vertices.
+#[test]
+fn the_shipped_batch_gives_fifty_valid_domains() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "batch.toml", &shipped("batch"));
+    let out = dir.path().join("run");
+    assert_eq!(vv_run(&[&file], &out), 0);
+    let r = results(&out);
+    let c = case(&r, "pbd-batch");
+    assert_eq!(c["status"], "passed", "{c:#}");
+    assert_eq!(quantity(c, "batch.valid"), 50.0);
+    let table = std::fs::read_to_string(out.join("pbd-batch-batch.csv")).unwrap();
+    assert_eq!(
+        table.lines().filter(|l| l.contains(",valid,")).count(),
+        50,
+        "{table}"
+    );
+    assert!(out.join("figures/pbd-batch-domains.png").exists());
+    let levels = c["studies"][0]["levels"].as_array().unwrap();
+    let vertices: Vec<u64> = levels
+        .iter()
+        .map(|l| l["nodes"].as_u64().unwrap())
+        .collect();
+    assert!(
+        vertices.windows(2).all(|w| w[0] < w[1]) && vertices[2] > 45_000,
+        "{vertices:?}"
+    );
+}
