@@ -5,7 +5,7 @@
 //! bad placements of a batch reported with their errors while the rest of
 //! the batch stays valid.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use tavi_solver::anatomy::aorta::{AortaParams, generate};
 use tavi_solver::mesh::surface::{TriMesh, check_closed, read_stl, self_intersections, write_stl};
 use tavi_solver::mesh::vtu::read_surface_vtu;
@@ -13,6 +13,18 @@ use tavi_tests::{case, repo_root, results, vv_run, write};
 
 fn shipped(name: &str) -> String {
     std::fs::read_to_string(repo_root().join(format!("cases/pbd/{name}.toml"))).unwrap()
+}
+
+/// Runs the case `text` alone as a user would; it must pass. Returns the
+/// temporary folder (to keep it), the run folder and the case's record.
+fn run_passing(text: &str, name: &str) -> (tempfile::TempDir, PathBuf, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), &format!("{name}.toml"), text);
+    let out = dir.path().join("run");
+    assert_eq!(vv_run(&[&file], &out), 0);
+    let c = case(&results(&out), name).clone();
+    assert_eq!(c["status"], "passed", "{c:#}");
+    (dir, out, c)
 }
 
 fn quantity(c: &serde_json::Value, name: &str) -> f64 {
@@ -31,13 +43,7 @@ fn quantity(c: &serde_json::Value, name: &str) -> f64 {
 /// module independently of the case's own verdicts.
 #[test]
 fn the_deployed_domain_reads_back_closed_and_free_of_intersections() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = write(dir.path(), "deployment.toml", &shipped("deployment"));
-    let out = dir.path().join("run");
-    assert_eq!(vv_run(&[&file], &out), 0);
-    let r = results(&out);
-    let c = case(&r, "pbd-deployment");
-    assert_eq!(c["status"], "passed", "{c:#}");
+    let (_dir, out, _) = run_passing(&shipped("deployment"), "pbd-deployment");
     let stl = read_stl(&out.join("fields/pbd-deployment-domain.stl")).unwrap();
     let vtu = read_surface_vtu(&out.join("fields/pbd-deployment-domain.vtu")).unwrap();
     assert_eq!(check_closed(&stl), Ok(()));
@@ -179,14 +185,8 @@ source = "both extra placements are bad"
 abs_tolerance = 0.5
 why = "A count."
 "#;
-    let dir = tempfile::tempdir().unwrap();
-    let file = write(dir.path(), "batch.toml", &text);
-    let out = dir.path().join("run");
-    assert_eq!(vv_run(&[&file], &out), 0);
-    let r = results(&out);
-    let c = case(&r, "pbd-batch");
-    assert_eq!(c["status"], "passed", "{c:#}");
-    assert_eq!(quantity(c, "batch.valid"), 3.0);
+    let (_dir, out, c) = run_passing(&text, "pbd-batch");
+    assert_eq!(quantity(&c, "batch.valid"), 3.0);
     let table = std::fs::read_to_string(out.join("pbd-batch-batch.csv")).unwrap();
     let rows: Vec<&str> = table.lines().collect();
     assert_eq!(rows.len(), 1 + 5, "{table}");
@@ -208,14 +208,8 @@ why = "A count."
 /// reaching a wall of about 50k vertices.
 #[test]
 fn the_shipped_batch_gives_fifty_valid_domains() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = write(dir.path(), "batch.toml", &shipped("batch"));
-    let out = dir.path().join("run");
-    assert_eq!(vv_run(&[&file], &out), 0);
-    let r = results(&out);
-    let c = case(&r, "pbd-batch");
-    assert_eq!(c["status"], "passed", "{c:#}");
-    assert_eq!(quantity(c, "batch.valid"), 50.0);
+    let (_dir, out, c) = run_passing(&shipped("batch"), "pbd-batch");
+    assert_eq!(quantity(&c, "batch.valid"), 50.0);
     let table = std::fs::read_to_string(out.join("pbd-batch-batch.csv")).unwrap();
     assert_eq!(
         table.lines().filter(|l| l.contains(",valid,")).count(),

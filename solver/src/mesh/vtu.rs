@@ -141,41 +141,67 @@ pub fn write_vtu_with(
     let n_tets = mesh.n_tets();
     write_atomically(path, &path.with_extension("vtu.tmp"), |w| {
         write_grid_start(w, encoding, mesh.n_nodes(), n_tets)?;
-        let field = |w: &mut _, f: &VtuField| {
-            let values = f.values.iter().copied();
-            write_array(w, encoding, f.name, f.components, f.components, values)
+        write_fields(w, encoding, "PointData", point_data, |_| Ok(()))?;
+        write_fields(w, encoding, "CellData", cell_data, |w| {
+            write_array(w, encoding, TAG_ARRAY, 1, 1, mesh.tet_tags.iter().copied())
+        })?;
+        let coordinates = mesh.nodes.iter().flat_map(|p| [p.x, p.y, p.z]);
+        let cells = Cells {
+            connectivity: mesh.tets.as_flattened(),
+            corners: 4,
+            vtk_type: VTK_TETRA,
         };
-
-        writeln!(w, "      <PointData>")?;
-        for f in point_data {
-            field(w, f)?;
-        }
-        writeln!(w, "      </PointData>")?;
-
-        writeln!(w, "      <CellData>")?;
-        let tags = mesh.tet_tags.iter().copied();
-        write_array(w, encoding, TAG_ARRAY, 1, 1, tags)?;
-        for f in cell_data {
-            field(w, f)?;
-        }
-        writeln!(w, "      </CellData>")?;
-
-        writeln!(w, "      <Points>")?;
-        let coordinates = (0..3 * mesh.n_nodes()).map(|k| mesh.nodes[k / 3][k % 3]);
-        write_array(w, encoding, "Points", 3, 3, coordinates)?;
-        writeln!(w, "      </Points>")?;
-
-        // Node indices are below `mesh.n_nodes()`, so they fit an Int64.
-        writeln!(w, "      <Cells>")?;
-        let connectivity = mesh.tets.as_flattened().iter().map(|&i| i as i64);
-        write_array(w, encoding, "connectivity", 1, 4, connectivity)?;
-        let offsets = (1..n_tets + 1).map(|e| 4 * e as i64);
-        write_array(w, encoding, "offsets", 1, 1, offsets)?;
-        let types = std::iter::repeat_n(VTK_TETRA, n_tets);
-        write_array(w, encoding, "types", 1, 1, types)?;
-        writeln!(w, "      </Cells>")?;
+        write_points_and_cells(w, encoding, coordinates, &cells)?;
         write_grid_end(w)
     })
+}
+
+/// Cells of one VTK type, each of `corners` points listed in
+/// `connectivity`.
+struct Cells<'a> {
+    connectivity: &'a [usize],
+    corners: usize,
+    vtk_type: u8,
+}
+
+/// A `<PointData>` or `<CellData>` element (`element`): what `lead` writes
+/// first, then `fields`.
+fn write_fields<W: Write>(
+    w: &mut W,
+    encoding: VtuEncoding,
+    element: &str,
+    fields: &[VtuField],
+    lead: impl FnOnce(&mut W) -> io::Result<()>,
+) -> io::Result<()> {
+    writeln!(w, "      <{element}>")?;
+    lead(w)?;
+    for f in fields {
+        let values = f.values.iter().copied();
+        write_array(w, encoding, f.name, f.components, f.components, values)?;
+    }
+    writeln!(w, "      </{element}>")
+}
+
+/// The `<Points>` (x, y, z of each point in turn) and `<Cells>` elements.
+/// Point indices are below the number of points, so they fit an Int64.
+fn write_points_and_cells(
+    w: &mut impl Write,
+    encoding: VtuEncoding,
+    coordinates: impl Iterator<Item = f64>,
+    cells: &Cells,
+) -> io::Result<()> {
+    let n = cells.connectivity.len() / cells.corners;
+    writeln!(w, "      <Points>")?;
+    write_array(w, encoding, "Points", 3, 3, coordinates)?;
+    writeln!(w, "      </Points>")?;
+    writeln!(w, "      <Cells>")?;
+    let connectivity = cells.connectivity.iter().map(|&i| i as i64);
+    write_array(w, encoding, "connectivity", 1, cells.corners, connectivity)?;
+    let offsets = (1..n + 1).map(|e| (cells.corners * e) as i64);
+    write_array(w, encoding, "offsets", 1, 1, offsets)?;
+    let types = std::iter::repeat_n(cells.vtk_type, n);
+    write_array(w, encoding, "types", 1, 1, types)?;
+    writeln!(w, "      </Cells>")
 }
 
 /// Writes the start of a `.vtu` file up to the opening `<Piece>` of
@@ -223,30 +249,16 @@ pub fn write_points_vtu(
     check_fields("point", point_data, points.len(), "points")?;
     let encoding = VtuEncoding::Compressed;
     let n = points.len();
+    let identity: Vec<usize> = (0..n).collect();
     write_atomically(path, &path.with_extension("vtu.tmp"), |w| {
         write_grid_start(w, encoding, n, n)?;
-        writeln!(w, "      <PointData>")?;
-        for f in point_data {
-            let values = f.values.iter().copied();
-            write_array(w, encoding, f.name, f.components, f.components, values)?;
-        }
-        writeln!(w, "      </PointData>")?;
-        writeln!(w, "      <Points>")?;
-        let coordinates = (0..3 * n).map(|k| points[k / 3][k % 3]);
-        write_array(w, encoding, "Points", 3, 3, coordinates)?;
-        writeln!(w, "      </Points>")?;
-        writeln!(w, "      <Cells>")?;
-        write_array(w, encoding, "connectivity", 1, 1, (0..n).map(|i| i as i64))?;
-        write_array(w, encoding, "offsets", 1, 1, (1..=n).map(|i| i as i64))?;
-        write_array(
-            w,
-            encoding,
-            "types",
-            1,
-            1,
-            std::iter::repeat_n(VTK_VERTEX, n),
-        )?;
-        writeln!(w, "      </Cells>")?;
+        write_fields(w, encoding, "PointData", point_data, |_| Ok(()))?;
+        let cells = Cells {
+            connectivity: &identity,
+            corners: 1,
+            vtk_type: VTK_VERTEX,
+        };
+        write_points_and_cells(w, encoding, points.iter().flatten().copied(), &cells)?;
         write_grid_end(w)
     })
 }
@@ -286,33 +298,15 @@ pub fn write_surface_vtu_with(
     let n = mesh.n_triangles();
     write_atomically(path, &path.with_extension("vtu.tmp"), |w| {
         write_grid_start(w, encoding, mesh.n_vertices(), n)?;
-        let field = |w: &mut _, f: &VtuField| {
-            let values = f.values.iter().copied();
-            write_array(w, encoding, f.name, f.components, f.components, values)
+        write_fields(w, encoding, "PointData", point_data, |_| Ok(()))?;
+        write_fields(w, encoding, "CellData", cell_data, |_| Ok(()))?;
+        let coordinates = mesh.vertices.iter().flat_map(|p| [p.x, p.y, p.z]);
+        let cells = Cells {
+            connectivity: mesh.triangles.as_flattened(),
+            corners: 3,
+            vtk_type: VTK_TRIANGLE,
         };
-        writeln!(w, "      <PointData>")?;
-        for f in point_data {
-            field(w, f)?;
-        }
-        writeln!(w, "      </PointData>")?;
-        writeln!(w, "      <CellData>")?;
-        for f in cell_data {
-            field(w, f)?;
-        }
-        writeln!(w, "      </CellData>")?;
-        writeln!(w, "      <Points>")?;
-        let coordinates = (0..3 * mesh.n_vertices()).map(|k| mesh.vertices[k / 3][k % 3]);
-        write_array(w, encoding, "Points", 3, 3, coordinates)?;
-        writeln!(w, "      </Points>")?;
-        // Vertex indices are below `mesh.n_vertices()`, so they fit an Int64.
-        writeln!(w, "      <Cells>")?;
-        let connectivity = mesh.triangles.as_flattened().iter().map(|&i| i as i64);
-        write_array(w, encoding, "connectivity", 1, 3, connectivity)?;
-        let offsets = (1..n + 1).map(|e| 3 * e as i64);
-        write_array(w, encoding, "offsets", 1, 1, offsets)?;
-        let types = std::iter::repeat_n(VTK_TRIANGLE, n);
-        write_array(w, encoding, "types", 1, 1, types)?;
-        writeln!(w, "      </Cells>")?;
+        write_points_and_cells(w, encoding, coordinates, &cells)?;
         write_grid_end(w)
     })
 }

@@ -272,7 +272,8 @@ pub fn deploy(
     }
 
     let pressure = settings.pressure;
-    let force = |p: &Particles| pressure_forces(&sub.triangles, p, pressure);
+    let force =
+        |p: &Particles, f: &mut [Vector3<f64>]| add_pressure(&sub.triangles, p, pressure, f);
     let mut workspace = Workspace::default();
     let mut steps = 0;
     let targets =
@@ -412,7 +413,8 @@ pub fn deploy(
     })
 }
 
-/// m_k = ρ t Σ_{T ∋ k} |T|/3: the wall's lumped masses.
+/// m_k = ρ t Σ_{T ∋ k} |T|/3: the wall's lumped masses (every vertex of
+/// the simulated region is in one of its triangles).
 fn lumped_masses(mesh: &TriMesh, areal_density: f64) -> Vec<f64> {
     let mut mass = vec![0.0; mesh.n_vertices()];
     for t in 0..mesh.n_triangles() {
@@ -421,22 +423,13 @@ fn lumped_masses(mesh: &TriMesh, areal_density: f64) -> Vec<f64> {
             mass[v] += share;
         }
     }
-    // A vertex in no triangle (none in a valid wall) keeps a finite mass.
-    let smallest = mass
-        .iter()
-        .copied()
-        .filter(|&m| m > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    mass.iter()
-        .map(|&m| if m > 0.0 { m } else { smallest })
-        .collect()
+    mass
 }
 
-/// f_k = p Σ_{T ∋ k} A_T n_T / 3 in the current shape.
-fn pressure_forces(triangles: &[[usize; 3]], p: &Particles, pressure: f64) -> Vec<Vector3<f64>> {
-    let mut f = vec![Vector3::zeros(); p.len()];
+/// Adds f_k = p Σ_{T ∋ k} A_T n_T / 3, in the current shape, to `f`.
+fn add_pressure(triangles: &[[usize; 3]], p: &Particles, pressure: f64, f: &mut [Vector3<f64>]) {
     if pressure == 0.0 {
-        return f;
+        return;
     }
     for &[a, b, c] in triangles {
         let n = (p.position[b] - p.position[a]).cross(&(p.position[c] - p.position[a]));
@@ -445,7 +438,6 @@ fn pressure_forces(triangles: &[[usize; 3]], p: &Particles, pressure: f64) -> Ve
             f[v] += share;
         }
     }
-    f
 }
 
 /// The largest scale σ ≤ 1 of the valve (by bisection to 1e-4) at which
@@ -664,7 +656,8 @@ mod tests {
         let n = a.wall.n_vertices();
         let p = Particles::at_rest(a.wall.vertices.clone(), &vec![1.0; n], &vec![true; n]);
         let pressure = 1e4;
-        let f = pressure_forces(&a.wall.triangles, &p, pressure);
+        let mut f = vec![Vector3::zeros(); n];
+        add_pressure(&a.wall.triangles, &p, pressure, &mut f);
         let total: Vector3<f64> = f.iter().sum();
         let scale = pressure * a.wall.enclosed_volume().powf(2.0 / 3.0);
         assert!(total.norm() < 1e-12 * scale, "{total}");

@@ -534,7 +534,8 @@ fn locate(mesh: &Editable, chart: &Chart, hit: &Hit) -> Option<usize> {
         // Pieces of pieces may have lost every original corner.
         .or_else(|| {
             band().find(|&t| {
-                contains(t) && (centroid(mesh, t) - hit.point).norm() < 4.0 * typical(mesh, start)
+                contains(t)
+                    && (centroid(mesh, t) - hit.point).norm() < 4.0 * longest_edge(mesh, start)
             })
         })
 }
@@ -550,7 +551,7 @@ fn centroid(mesh: &Editable, t: usize) -> Point3<f64> {
 }
 
 /// The longest edge of triangle `t`.
-fn typical(mesh: &Editable, t: usize) -> f64 {
+fn longest_edge(mesh: &Editable, t: usize) -> f64 {
     let [a, b, c] = mesh.triangles[t].map(|v| mesh.vertices[v]);
     (a - b).norm().max((b - c).norm()).max((c - a).norm())
 }

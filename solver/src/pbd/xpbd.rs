@@ -228,11 +228,15 @@ pub enum PbdError {
     NonFinite { particle: usize, substep: usize },
 }
 
-/// Reusable storage of a step: the multipliers and the contacts.
+/// Reusable storage of a step: the multipliers, the positions at the
+/// start of the step and of the substep, the external forces and the
+/// contacts, so a step allocates nothing once the sizes are reached.
 #[derive(Clone, Debug, Default)]
 pub struct Workspace {
     lambda: Vec<f64>,
+    start: Vec<Point3<f64>>,
     previous: Vec<Point3<f64>>,
+    force: Vec<Vector3<f64>>,
     contacts: Vec<(usize, Contact)>,
 }
 
@@ -246,24 +250,26 @@ pub struct StepReport {
 }
 
 /// Advances the particles by one step of `settings.time_step` under the
-/// external forces `force` [N] per particle (a pressure load, gravity)
-/// and the constraints, colliding with `collider`. Only particles within
-/// `contact_candidates` (all when `None`) are tested for contact.
+/// external forces [N] that `force` adds per particle into a zeroed slice
+/// (a pressure load, gravity) and the constraints, colliding with the
+/// body of `collider`, whose list names the particles tested for contact.
 pub fn step(
     particles: &mut Particles,
     constraints: &Constraints,
-    force: &dyn Fn(&Particles) -> Vec<Vector3<f64>>,
+    force: &dyn Fn(&Particles, &mut [Vector3<f64>]),
     collider: Option<(&dyn Collider, &[usize])>,
     settings: &Settings,
     workspace: &mut Workspace,
 ) -> Result<StepReport, PbdError> {
     let dt = settings.time_step / settings.substeps as f64;
-    let start = particles.position.clone();
+    workspace.start.clone_from(&particles.position);
     let mut report = StepReport::default();
     for substep in 0..settings.substeps {
-        let f = force(particles);
+        workspace.force.clear();
+        workspace.force.resize(particles.len(), Vector3::zeros());
+        force(particles, &mut workspace.force);
         workspace.previous.clone_from(&particles.position);
-        for (k, f) in f.iter().enumerate() {
+        for (k, f) in workspace.force.iter().enumerate() {
             let w = particles.inverse_mass[k];
             if w > 0.0 {
                 particles.velocity[k] += dt * w * f;
@@ -310,7 +316,7 @@ pub fn step(
     report.largest_motion = particles
         .position
         .iter()
-        .zip(&start)
+        .zip(&workspace.start)
         .map(|(x, x0)| (x - x0).norm())
         .fold(0.0, f64::max);
     Ok(report)
@@ -578,7 +584,8 @@ mod tests {
                 margin: 0.0,
             };
             let mut w = Workspace::default();
-            let gravity = |_: &Particles| vec![Vector3::new(0.0, 0.0, -m * g); n + 1];
+            let gravity =
+                |_: &Particles, f: &mut [Vector3<f64>]| f.fill(Vector3::new(0.0, 0.0, -m * g));
             for _ in 0..6000 {
                 step(&mut p, &c, &gravity, None, &settings, &mut w).unwrap();
             }

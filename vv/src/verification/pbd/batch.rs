@@ -457,10 +457,7 @@ fn write_table(
         }
     }
     let name = format!("{stem}-batch.csv");
-    let path = out.join(&name);
-    let temporary = out.join(format!(".{name}.tmp"));
-    std::fs::write(&temporary, text).map_err(|e| format!("{}: {e}", temporary.display()))?;
-    std::fs::rename(&temporary, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+    crate::report::write_atomic(&out.join(&name), text.as_bytes()).map_err(|e| e.to_string())?;
     Ok(crate::results::Artifact {
         kind: "csv".into(),
         path: name,

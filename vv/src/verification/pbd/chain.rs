@@ -141,7 +141,7 @@ impl Setup {
             margin: 0.0,
         };
         let weight = Vector3::new(0.0, 0.0, -self.mass * self.gravity);
-        let gravity = |_: &Particles| vec![weight; n + 1];
+        let gravity = |_: &Particles, f: &mut [Vector3<f64>]| f.fill(weight);
         let mut workspace = Workspace::default();
         let start = Instant::now();
         for _ in 0..self.steps {
