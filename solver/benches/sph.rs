@@ -58,6 +58,7 @@ fn shear_wave(n: usize) -> (Fluid, State) {
         position,
         walls: Walls::default(),
         neighbour_list: Default::default(),
+        workspace: Default::default(),
     };
     (fluid, state)
 }

@@ -30,6 +30,16 @@ pub enum Eos {
     },
 }
 
+/// x^γ, by multiplication for a whole γ (Tait's 7, the common case, which
+/// every fluid particle takes every step) and by `powf` otherwise.
+fn power(x: f64, exponent: f64) -> f64 {
+    if exponent.fract() == 0.0 && exponent.abs() <= 64.0 {
+        x.powi(exponent as i32)
+    } else {
+        x.powf(exponent)
+    }
+}
+
 impl Eos {
     /// p(ρ) [Pa], with specific internal energy E_m [J/kg] (used by the
     /// Grüneisen term only).
@@ -42,7 +52,7 @@ impl Eos {
                 background,
             } => {
                 let b = density * sound_speed * sound_speed / exponent;
-                b * ((rho / density).powf(exponent) - 1.0) + background
+                b * (power(rho / density, exponent) - 1.0) + background
             }
             Eos::UsUp {
                 density,
@@ -83,7 +93,7 @@ impl Eos {
                 background,
             } => {
                 let b = density * sound_speed * sound_speed / exponent;
-                let ratio = ((p - background) / b + 1.0).max(0.5f64.powf(exponent));
+                let ratio = ((p - background) / b + 1.0).max(power(0.5, exponent));
                 density * ratio.powf(1.0 / exponent)
             }
             Eos::UsUp { density, .. } => {

@@ -99,6 +99,7 @@ impl Kernel {
             kernel: self,
             dim,
             inverse_h: 1.0 / h,
+            value_scale: self.normalisation(dim) / h.powi(dim as i32),
             gradient_scale: self.normalisation(dim) / h.powi(dim as i32 + 1),
         }
     }
@@ -110,15 +111,95 @@ pub struct Radial {
     kernel: Kernel,
     dim: Dimension,
     inverse_h: f64,
+    value_scale: f64,
     gradient_scale: f64,
 }
 
 impl Radial {
+    /// W at r [1/m^d].
+    #[inline]
+    pub fn value(&self, r: f64) -> f64 {
+        self.value_scale * self.kernel.shape(self.dim, r * self.inverse_h).0
+    }
+
     /// dW/dr at r [1/m^(d+1)], ≤ 0.
     #[inline]
     pub fn gradient(&self, r: f64) -> f64 {
         self.gradient_scale * self.kernel.shape(self.dim, r * self.inverse_h).1
     }
+
+    /// (dW/dr)/r at r, given 1/r [1/m^(d+2)]: the factor every pair term
+    /// multiplies x_ij by. Written without branches on q, which a step's
+    /// pairs take in no predictable order (a sixth of a Verlet list lies
+    /// beyond the support, where it is zero): the cubic spline's
+    /// f′(q) = 3 (1 − q)₊² − ¾ (2 − q)₊², Wendland C2's f′(q)/q = −5 (1 − q/2)₊³
+    /// (in 1-D −3 (1 − q/2)₊²), which needs no 1/r. `factors4` is the same
+    /// arithmetic on four lanes.
+    #[inline(always)]
+    pub fn factor(&self, r: f64, inverse_r: f64) -> f64 {
+        match (self.kernel, self.dim) {
+            (Kernel::CubicSpline, _) => {
+                let q = r * self.inverse_h;
+                let (t, u) = (positive(2.0 - q), positive(1.0 - q));
+                self.gradient_scale * (3.0 * u * u - 0.75 * t * t) * inverse_r
+            }
+            (Kernel::WendlandC2, Dimension::One) => {
+                let t = positive(1.0 - 0.5 * r * self.inverse_h);
+                self.gradient_scale * self.inverse_h * (-3.0 * t * t)
+            }
+            (Kernel::WendlandC2, _) => {
+                let t = positive(1.0 - 0.5 * r * self.inverse_h);
+                self.gradient_scale * self.inverse_h * (-5.0 * t * t * t)
+            }
+        }
+    }
+
+    /// `factor` on four lanes (AVX2), operation for operation.
+    ///
+    /// # Safety
+    /// The processor must have AVX2, AVX-512F and AVX-512VL (`lanes`
+    /// checks before it calls).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    pub fn factors4(
+        &self,
+        r: std::arch::x86_64::__m256d,
+        inverse_r: std::arch::x86_64::__m256d,
+    ) -> std::arch::x86_64::__m256d {
+        use std::arch::x86_64::*;
+        let splat = _mm256_set1_pd;
+        let zero = _mm256_setzero_pd();
+        // max(x, 0) is x₊ as `positive` gives it: 0 for x ≤ 0 and for NaN.
+        let positive = |x| _mm256_max_pd(x, zero);
+        match (self.kernel, self.dim) {
+            (Kernel::CubicSpline, _) => {
+                let q = _mm256_mul_pd(r, splat(self.inverse_h));
+                let t = positive(_mm256_sub_pd(splat(2.0), q));
+                let u = positive(_mm256_sub_pd(splat(1.0), q));
+                let shape = _mm256_sub_pd(
+                    _mm256_mul_pd(_mm256_mul_pd(splat(3.0), u), u),
+                    _mm256_mul_pd(_mm256_mul_pd(splat(0.75), t), t),
+                );
+                _mm256_mul_pd(_mm256_mul_pd(splat(self.gradient_scale), shape), inverse_r)
+            }
+            (Kernel::WendlandC2, dim) => {
+                let half_q = _mm256_mul_pd(_mm256_mul_pd(splat(0.5), r), splat(self.inverse_h));
+                let t = positive(_mm256_sub_pd(splat(1.0), half_q));
+                let shape = if dim == Dimension::One {
+                    _mm256_mul_pd(_mm256_mul_pd(splat(-3.0), t), t)
+                } else {
+                    _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(splat(-5.0), t), t), t)
+                };
+                _mm256_mul_pd(splat(self.gradient_scale * self.inverse_h), shape)
+            }
+        }
+    }
+}
+
+/// x₊ = max(x, 0), as a select the lanes vectorise.
+#[inline(always)]
+fn positive(x: f64) -> f64 {
+    if x > 0.0 { x } else { 0.0 }
 }
 
 #[cfg(test)]
@@ -173,6 +254,32 @@ mod tests {
                 assert_eq!(kernel.value(dim, 2.0 * h, h), 0.0);
                 assert_eq!(kernel.value(dim, 2.5 * h, h), 0.0);
                 assert!(kernel.value(dim, 0.0, h) > 0.0);
+            }
+        }
+    }
+
+    /// The branch-free (dW/dr)/r and the precomputed W are the kernel's
+    /// own, inside the support and beyond it, to rounding.
+    #[test]
+    fn the_radial_factor_and_value_are_the_kernels() {
+        let h = 0.3;
+        for kernel in KERNELS {
+            for dim in DIMS {
+                let radial = kernel.at(dim, h);
+                for q in [0.05, 0.5, 0.99, 1.0, 1.01, 1.7, 1.999, 2.0, 2.4] {
+                    let r = q * h;
+                    assert_relative_eq!(
+                        radial.factor(r, 1.0 / r),
+                        kernel.gradient(dim, r, h) / r,
+                        max_relative = 1e-12,
+                        epsilon = 1e-12
+                    );
+                    assert_relative_eq!(
+                        radial.value(r),
+                        kernel.value(dim, r, h),
+                        max_relative = 1e-12
+                    );
+                }
             }
         }
     }

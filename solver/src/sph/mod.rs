@@ -6,6 +6,7 @@
 
 pub mod eos;
 pub mod kernel;
+pub mod lanes;
 pub mod neighbours;
 pub mod operators;
 pub mod probes;

@@ -8,7 +8,9 @@
 //! A Verlet list keeps the candidates within the support plus a skin s and
 //! is rebuilt only once some particle has moved s/2 since the last build:
 //! until then no pair can have come within the support unlisted. Each step
-//! then only measures the listed pairs.
+//! then only measures the listed pairs. It lists the particles in cell
+//! order, so that a sweep over it reads neighbours that lie together in
+//! memory.
 //!
 //! Periodic directions wrap the cells and the separations (minimum image),
 //! for Poiseuille, Couette and Taylor–Green flows. The lists are built in
@@ -80,6 +82,118 @@ impl Neighbours {
     }
 }
 
+/// Cubic cells no smaller than a search radius over the particles: on a
+/// periodic axis a whole number of cells across the domain, so wrapping
+/// keeps the 3^d-cell rule; otherwise cells of edge `radius` over the
+/// particles' extent.
+struct CellGrid {
+    origin: [f64; 3],
+    size: [f64; 3],
+    cells: [usize; 3],
+    periodic: [bool; 3],
+}
+
+impl CellGrid {
+    fn new(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Self {
+        let (mut low, mut high) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in x {
+            for a in 0..3 {
+                low[a] = low[a].min(p[a]);
+                high[a] = high[a].max(p[a]);
+            }
+        }
+        let mut grid = CellGrid {
+            origin: [0.0; 3],
+            size: [radius; 3],
+            cells: [1; 3],
+            periodic: domain.periodic,
+        };
+        for a in 0..3 {
+            if domain.periodic[a] {
+                grid.cells[a] = ((domain.lengths[a] / radius).floor() as usize).max(1);
+                grid.size[a] = domain.lengths[a] / grid.cells[a] as f64;
+                grid.origin[a] = domain.origin[a];
+            } else if high[a] >= low[a] {
+                grid.origin[a] = low[a];
+                grid.cells[a] = ((high[a] - low[a]) / radius).floor() as usize + 1;
+            }
+        }
+        grid
+    }
+
+    fn total(&self) -> usize {
+        self.cells.iter().product()
+    }
+
+    fn cell_of(&self, p: &[f64; 3]) -> [usize; 3] {
+        std::array::from_fn(|a| {
+            let c = ((p[a] - self.origin[a]) / self.size[a]).floor() as i64;
+            if self.periodic[a] {
+                c.rem_euclid(self.cells[a] as i64) as usize
+            } else {
+                (c.max(0) as usize).min(self.cells[a] - 1)
+            }
+        })
+    }
+
+    /// The cell's place in x-fastest order.
+    fn flat(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.cells[1] + c[1]) * self.cells[0] + c[0]
+    }
+
+    /// The cells around cell c and c itself, each once, in a fixed order
+    /// (z, y, x from below): wrapped on periodic axes, where fewer than
+    /// three cells can bring the same cell round twice, and cut at the
+    /// ends of bounded ones. Returns them and their count.
+    fn around(&self, c: [usize; 3]) -> ([usize; 27], usize) {
+        let mut found = [0usize; 27];
+        let mut count = 0;
+        let step = |a: usize, d: i64| -> Option<usize> {
+            let (k, n) = (c[a] as i64 + d, self.cells[a] as i64);
+            if self.periodic[a] {
+                Some(k.rem_euclid(n) as usize)
+            } else {
+                (0..n).contains(&k).then_some(k as usize)
+            }
+        };
+        for dz in -1..=1 {
+            let Some(z) = step(2, dz) else { continue };
+            for dy in -1..=1 {
+                let Some(y) = step(1, dy) else { continue };
+                for dx in -1..=1 {
+                    let Some(x) = step(0, dx) else { continue };
+                    let f = self.flat([x, y, z]);
+                    if !found[..count].contains(&f) {
+                        found[count] = f;
+                        count += 1;
+                    }
+                }
+            }
+        }
+        (found, count)
+    }
+}
+
+/// A counting sort of items by their cells `home` (of `total`): the items
+/// cell by cell, index order kept within each, and where each cell's
+/// items start (`total + 1` entries).
+fn by_cell(home: &[usize], total: usize) -> (Vec<usize>, Vec<usize>) {
+    let mut start = vec![0usize; total + 1];
+    for &c in home {
+        start[c + 1] += 1;
+    }
+    for c in 0..total {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut sorted = vec![0usize; home.len()];
+    for (i, &c) in home.iter().enumerate() {
+        sorted[fill[c]] = i;
+        fill[c] += 1;
+    }
+    (sorted, start)
+}
+
 /// The pairs (i, j), j ≠ i, closer than `radius`, for which `wanted(i, j)`
 /// holds: a cell-list search.
 pub fn candidates_within(
@@ -89,102 +203,28 @@ pub fn candidates_within(
     wanted: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Neighbours {
     assert!(radius > 0.0, "the search radius must be positive");
-    // Cells per axis: on a periodic axis a whole number of cells no smaller
-    // than the radius, so wrapping keeps the 27-cell rule; otherwise cells
-    // of edge `radius` over the particles' extent.
-    let (mut low, mut high) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for p in x {
-        for a in 0..3 {
-            low[a] = low[a].min(p[a]);
-            high[a] = high[a].max(p[a]);
-        }
-    }
-    let mut origin = [0.0; 3];
-    let mut size = [radius; 3];
-    let mut cells = [1usize; 3];
-    for a in 0..3 {
-        if domain.periodic[a] {
-            cells[a] = ((domain.lengths[a] / radius).floor() as usize).max(1);
-            size[a] = domain.lengths[a] / cells[a] as f64;
-            origin[a] = domain.origin[a];
-        } else if high[a] >= low[a] {
-            origin[a] = low[a];
-            cells[a] = ((high[a] - low[a]) / radius).floor() as usize + 1;
-        }
-    }
-    let cell_of = |p: &[f64; 3]| -> [usize; 3] {
-        std::array::from_fn(|a| {
-            let c = ((p[a] - origin[a]) / size[a]).floor() as i64;
-            if domain.periodic[a] {
-                c.rem_euclid(cells[a] as i64) as usize
-            } else {
-                (c.max(0) as usize).min(cells[a] - 1)
-            }
-        })
-    };
-    let flat = |c: [usize; 3]| (c[2] * cells[1] + c[1]) * cells[0] + c[0];
-    // Counting sort of the particles by cell, index order kept within each.
-    let total = cells[0] * cells[1] * cells[2];
-    let home: Vec<usize> = x.iter().map(|p| flat(cell_of(p))).collect();
-    let mut start = vec![0usize; total + 1];
-    for &c in &home {
-        start[c + 1] += 1;
-    }
-    for c in 0..total {
-        start[c + 1] += start[c];
-    }
-    let mut fill = start.clone();
-    let mut sorted = vec![0usize; x.len()];
-    for (i, &c) in home.iter().enumerate() {
-        sorted[fill[c]] = i;
-        fill[c] += 1;
-    }
+    let grid = CellGrid::new(x, domain, radius);
+    let home: Vec<usize> = x.iter().map(|p| grid.flat(grid.cell_of(p))).collect();
+    let (sorted, start) = by_cell(&home, grid.total());
     let r2 = radius * radius;
     let lists: Vec<Vec<Neighbour>> = (0..x.len())
         .into_par_iter()
         .map(|i| {
-            let c = cell_of(&x[i]);
-            let mut visited = [usize::MAX; 27];
-            let mut seen = 0;
             let mut found = Vec::new();
-            for dz in -1i64..=1 {
-                for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let mut cell = [0usize; 3];
-                        let mut inside = true;
-                        for (a, d) in [dx, dy, dz].into_iter().enumerate() {
-                            let k = c[a] as i64 + d;
-                            let n = cells[a] as i64;
-                            if domain.periodic[a] {
-                                cell[a] = k.rem_euclid(n) as usize;
-                            } else if (0..n).contains(&k) {
-                                cell[a] = k as usize;
-                            } else {
-                                inside = false;
-                            }
-                        }
-                        let f = flat(cell);
-                        // Fewer than three cells on a periodic axis: the
-                        // same cell can come round twice.
-                        if !inside || visited[..seen].contains(&f) {
-                            continue;
-                        }
-                        visited[seen] = f;
-                        seen += 1;
-                        for &j in &sorted[start[f]..start[f + 1]] {
-                            if j == i || !wanted(i, j) {
-                                continue;
-                            }
-                            let s = domain.separation(&x[i], &x[j]);
-                            let d2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
-                            if d2 < r2 {
-                                found.push(Neighbour {
-                                    index: j,
-                                    separation: s,
-                                    distance: d2.sqrt(),
-                                });
-                            }
-                        }
+            let (cells, count) = grid.around(grid.cell_of(&x[i]));
+            for &f in &cells[..count] {
+                for &j in &sorted[start[f]..start[f + 1]] {
+                    if j == i || !wanted(i, j) {
+                        continue;
+                    }
+                    let s = domain.separation(&x[i], &x[j]);
+                    let d2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+                    if d2 < r2 {
+                        found.push(Neighbour {
+                            index: j,
+                            separation: s,
+                            distance: d2.sqrt(),
+                        });
                     }
                 }
             }
@@ -208,29 +248,54 @@ pub fn neighbours(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Neighbours {
     candidates_within(x, domain, radius, &|_, _| true)
 }
 
-/// A Verlet list over the support `radius` with skin `skin`, restricted
-/// to the pairs `wanted` keeps (wall particles need no wall neighbours).
+/// The owner ranges a sweep over a Verlet list cuts the fluid into: a few
+/// per thread on any machine this runs on, and fixed, so that sums do not
+/// depend on the thread count.
+pub const CHUNKS: usize = 16;
+
+/// Places a build lists partners for in one task.
+const BUILD_BLOCK: usize = 1024;
+
+/// One owner range of a Verlet list: its owners, and the end of the fluid
+/// places their pairs reach (each pair is listed under its lower place, so
+/// a range's pairs touch the places [owners.start, end)).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Chunk {
+    pub owners: std::ops::Range<usize>,
+    pub end: usize,
+}
+
+/// A Verlet list over the support `radius` with skin `skin`, for fluid
+/// particles and the wall particles that bound them, in cell order: the
+/// list's places are the fluid particles sorted by cell, then the wall
+/// particles sorted by cell, so that the neighbours a sweep reads lie
+/// near each other in memory. Each fluid pair is listed once, under its
+/// lower place; each fluid–wall pair under both (a wall particle's state
+/// is extrapolated from its fluid); wall–wall pairs not at all. A place's
+/// fluid partners come before its wall partners.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct VerletList {
     radius: f64,
     skin: f64,
-    /// Positions at the last build, and the candidates then.
+    /// Fluid then wall positions at the last build, in the state's order.
     reference: Vec<[f64; 3]>,
-    candidates: Neighbours,
-    /// The particle each listed pair belongs to.
-    owner: Vec<usize>,
-    /// f(r) of each listed pair, as of the last refresh.
-    factors: Vec<f64>,
+    /// The state index of each place (wall w as fluid + w), and the place
+    /// of each state index.
+    order: Vec<usize>,
+    place: Vec<usize>,
+    fluid: usize,
+    /// The partners of place k, as places: fluid ones in
+    /// `partners[offsets[k]..split[k]]`, wall ones in
+    /// `partners[split[k]..offsets[k + 1]]`.
+    offsets: Vec<usize>,
+    split: Vec<usize>,
+    partners: Vec<u32>,
+    chunks: Vec<Chunk>,
     /// Builds so far, for the record.
     pub builds: usize,
 }
 
 impl VerletList {
-    /// The support it lists pairs for.
-    pub fn radius(&self) -> f64 {
-        self.radius
-    }
-
     pub fn new(radius: f64, skin: f64) -> Self {
         Self {
             radius,
@@ -239,61 +304,173 @@ impl VerletList {
         }
     }
 
-    /// Brings the listed pairs' separations and distances to positions
-    /// `x`, with a radial factor f(r) of each (the kernel's (dW/dr)/r, in
-    /// the same pass), rebuilding the list first if some particle has
-    /// moved half the skin since the last build, or the particles
-    /// changed. Pairs beyond the support stay listed, and weigh zero in
-    /// every kernel sum.
-    pub fn refresh(
-        &mut self,
-        x: &[[f64; 3]],
-        domain: &Domain,
-        wanted: &(dyn Fn(usize, usize) -> bool + Sync),
-        factor: &(dyn Fn(f64) -> f64 + Sync),
-    ) {
+    /// The support it lists pairs for.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Rebuilds the list for fluid positions `fluid` and wall positions
+    /// `walls` if some particle has moved half the skin since the last
+    /// build, or the particles changed; until then no pair can have come
+    /// within the support unlisted. Returns whether it rebuilt.
+    pub fn refresh(&mut self, fluid: &[[f64; 3]], walls: &[[f64; 3]], domain: &Domain) -> bool {
         let half = 0.5 * self.skin;
-        let moved = self.reference.len() != x.len()
-            || x.par_iter().zip(&self.reference).any(|(a, b)| {
-                let s = domain.separation(a, b);
-                s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
-            });
-        if moved {
-            self.candidates = candidates_within(x, domain, self.radius + self.skin, wanted);
-            self.owner = (0..x.len())
-                .flat_map(|i| std::iter::repeat_n(i, self.candidates.of(i).len()))
-                .collect();
-            self.reference = x.to_vec();
-            self.builds += 1;
-            self.factors = self
-                .candidates
-                .entries
+        let moved = self.reference.len() != fluid.len() + walls.len()
+            || self.fluid != fluid.len()
+            || fluid
                 .par_iter()
-                .map(|n| factor(n.distance))
-                .collect();
-            return;
+                .chain(walls.par_iter())
+                .zip(self.reference.par_iter())
+                .any(|(a, b)| {
+                    let s = domain.separation(a, b);
+                    s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
+                });
+        if moved {
+            self.build(fluid, walls, domain);
         }
-        self.candidates
-            .entries
-            .par_iter_mut()
-            .zip(&self.owner)
-            .zip(&mut self.factors)
-            .for_each(|((n, &i), f)| {
-                let s = domain.separation(&x[i], &x[n.index]);
-                n.separation = s;
-                n.distance = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-                *f = factor(n.distance);
-            });
+        moved
     }
 
-    /// The factors f(r) as of the last `refresh`, aligned with the pairs.
-    pub fn factors(&self) -> &[f64] {
-        &self.factors
+    /// Sorts the fluid and the walls by cell, each into its own run of
+    /// places, and lists every place's partners by scanning the cells
+    /// around it in both runs.
+    fn build(&mut self, fluid: &[[f64; 3]], walls: &[[f64; 3]], domain: &Domain) {
+        let f = fluid.len();
+        let x: Vec<[f64; 3]> = fluid.iter().chain(walls).copied().collect();
+        let reach = self.radius + self.skin;
+        let grid = CellGrid::new(&x, domain, reach);
+        let home: Vec<usize> = x.par_iter().map(|p| grid.flat(grid.cell_of(p))).collect();
+        let (fluid_order, fluid_start) = by_cell(&home[..f], grid.total());
+        let (wall_order, wall_start) = by_cell(&home[f..], grid.total());
+        let order: Vec<usize> = fluid_order
+            .into_iter()
+            .chain(wall_order.into_iter().map(|w| f + w))
+            .collect();
+        let placed: Vec<[f64; 3]> = order.iter().map(|&i| x[i]).collect();
+        let reach2 = reach * reach;
+        let near = |k: usize, j: usize| {
+            let s = domain.separation(&placed[k], &placed[j]);
+            s[0] * s[0] + s[1] * s[1] + s[2] * s[2] < reach2
+        };
+        // Places in blocks, each listing its places' partners in order:
+        // the fluid ones (above k for a fluid place), then the walls (for
+        // a fluid place only).
+        let blocks = x.len().div_ceil(BUILD_BLOCK);
+        let listed: Vec<(Vec<u32>, Vec<[usize; 2]>)> = (0..blocks)
+            .into_par_iter()
+            .map(|b| {
+                let (mut partners, mut ends) = (Vec::new(), Vec::new());
+                // Places come cell by cell: the cells around are the last
+                // place's until the cell changes.
+                let mut around = (usize::MAX, [0usize; 27], 0);
+                let places = b * BUILD_BLOCK..((b + 1) * BUILD_BLOCK).min(x.len());
+                for (k, position) in placed
+                    .iter()
+                    .enumerate()
+                    .take(places.end)
+                    .skip(places.start)
+                {
+                    let home = grid.cell_of(position);
+                    if grid.flat(home) != around.0 {
+                        let (cells, count) = grid.around(home);
+                        around = (grid.flat(home), cells, count);
+                    }
+                    let cells = &around.1[..around.2];
+                    for &c in cells {
+                        let lowest = if k < f { k + 1 } else { 0 };
+                        for j in fluid_start[c].max(lowest)..fluid_start[c + 1].max(lowest) {
+                            if near(k, j) {
+                                partners.push(j as u32);
+                            }
+                        }
+                    }
+                    let split = partners.len();
+                    if k < f {
+                        for &c in cells {
+                            for j in f + wall_start[c]..f + wall_start[c + 1] {
+                                if near(k, j) {
+                                    partners.push(j as u32);
+                                }
+                            }
+                        }
+                    }
+                    ends.push([split, partners.len()]);
+                }
+                (partners, ends)
+            })
+            .collect();
+        self.partners.clear();
+        self.offsets.clear();
+        self.split.clear();
+        self.offsets.push(0);
+        for (partners, ends) in &listed {
+            let base = self.partners.len();
+            self.partners.extend_from_slice(partners);
+            for &[split, end] in ends {
+                self.split.push(base + split);
+                self.offsets.push(base + end);
+            }
+        }
+        let (offsets, partners) = (&self.offsets, &self.partners);
+        self.chunks = (0..CHUNKS)
+            .map(|c| {
+                let owners = c * f / CHUNKS..(c + 1) * f / CHUNKS;
+                let end = partners[offsets[owners.start]..offsets[owners.end]]
+                    .iter()
+                    .map(|&j| j as usize)
+                    .filter(|&j| j < f)
+                    .fold(owners.end, |e, j| e.max(j + 1));
+                Chunk { owners, end }
+            })
+            .collect();
+        self.place = vec![0; x.len()];
+        for (k, &i) in order.iter().enumerate() {
+            self.place[i] = k;
+        }
+        self.reference = x;
+        self.order = order;
+        self.fluid = f;
+        self.builds += 1;
     }
 
-    /// The pairs as of the last `refresh`.
-    pub fn neighbours(&self) -> &Neighbours {
-        &self.candidates
+    /// The state index of each place (wall w as fluid + w).
+    pub fn order(&self) -> &[usize] {
+        &self.order
+    }
+
+    /// The place of each state index.
+    pub fn places(&self) -> &[usize] {
+        &self.place
+    }
+
+    /// Places below this are fluid.
+    pub fn fluid(&self) -> usize {
+        self.fluid
+    }
+
+    /// The slots in `partners` of place k's fluid partners and of its wall
+    /// partners.
+    pub fn fluid_slots(&self, k: usize) -> std::ops::Range<usize> {
+        self.offsets[k]..self.split[k]
+    }
+
+    pub fn wall_slots(&self, k: usize) -> std::ops::Range<usize> {
+        self.split[k]..self.offsets[k + 1]
+    }
+
+    /// Every listed partner, as places, by slot.
+    pub fn partners(&self) -> &[u32] {
+        &self.partners
+    }
+
+    /// The slots of all pairs the owners `owners` list.
+    pub fn slots(&self, owners: std::ops::Range<usize>) -> std::ops::Range<usize> {
+        self.offsets[owners.start]..self.offsets[owners.end]
+    }
+
+    /// The owner ranges of the fluid places.
+    pub fn chunks(&self) -> &[Chunk] {
+        &self.chunks
     }
 }
 
@@ -369,9 +546,11 @@ mod tests {
         }
     }
 
-    /// A Verlet list keeps every pair within the support, measured afresh,
+    /// A Verlet list of fluid and wall particles lists every fluid pair
+    /// within the support once and every fluid–wall pair under both,
     /// while the particles move less than half the skin, without
-    /// rebuilding; a larger move rebuilds it.
+    /// rebuilding; a larger move rebuilds it. Its places are a permutation
+    /// with the fluid first, and its chunks cover the fluid.
     #[test]
     fn a_verlet_list_holds_every_pair_until_a_particle_moves_half_its_skin() {
         let domain = Domain {
@@ -381,19 +560,47 @@ mod tests {
         };
         let (radius, skin) = (0.12, 0.02);
         let mut x = scatter(500, 5);
+        let fluid = 420;
         let mut list = VerletList::new(radius, skin);
-        let everything = |_: usize, _: usize| true;
-        let unit = |_: f64| 1.0;
         for step in 0..5 {
-            list.refresh(&x, &domain, &everything, &unit);
+            let rebuilt = list.refresh(&x[..fluid], &x[fluid..], &domain);
+            assert_eq!(rebuilt, step == 0);
             assert_eq!(list.builds, 1, "step {step}: no particle moved s/2");
-            let exact = brute(&x, &domain, radius);
-            for (i, near) in exact.iter().enumerate() {
-                let listed: Vec<&Neighbour> = list.neighbours().of(i).iter().collect();
-                for j in near {
-                    let n = listed.iter().find(|n| n.index == *j).expect("listed");
-                    let s = domain.separation(&x[i], &x[*j]);
-                    assert_eq!(n.separation, s);
+            let order = list.order();
+            let mut place = vec![usize::MAX; x.len()];
+            for (k, &i) in order.iter().enumerate() {
+                place[i] = k;
+            }
+            assert!(place.iter().all(|&k| k < x.len()), "a permutation");
+            assert!(order[..fluid].iter().all(|&i| i < fluid), "fluid first");
+            let listed = |k: usize, j: usize| {
+                let slots = if j < fluid {
+                    list.fluid_slots(k)
+                } else {
+                    list.wall_slots(k)
+                };
+                list.partners()[slots].contains(&(j as u32))
+            };
+            for (i, near) in brute(&x, &domain, radius).iter().enumerate() {
+                for &j in near {
+                    let (ki, kj) = (place[i], place[j]);
+                    match (i < fluid, j < fluid) {
+                        (true, true) => assert!(listed(ki.min(kj), ki.max(kj))),
+                        (true, false) => assert!(listed(ki, kj) && listed(kj, ki)),
+                        _ => {}
+                    }
+                }
+            }
+            let chunks = list.chunks();
+            assert_eq!(chunks[0].owners.start, 0);
+            assert_eq!(chunks.last().expect("chunks").owners.end, fluid);
+            for c in chunks {
+                for k in c.owners.clone() {
+                    assert!(
+                        list.partners()[list.fluid_slots(k)]
+                            .iter()
+                            .all(|&j| (k as u32) < j && (j as usize) < c.end)
+                    );
                 }
             }
             // Each particle moves 0.002 in a direction of its own: after
@@ -405,7 +612,7 @@ mod tests {
             }
         }
         x[7][1] += 0.02;
-        list.refresh(&x, &domain, &everything, &unit);
+        assert!(list.refresh(&x[..fluid], &x[fluid..], &domain));
         assert_eq!(list.builds, 2, "a move beyond s/2 rebuilds");
     }
 

@@ -22,267 +22,531 @@
 //!   It acts between fluid particles only: across a wall the extrapolated
 //!   density carries the hydrostatic jump, which it must not diffuse.
 //!
-//! The momentum terms come from one pass over the pairs and the density
+//! The momentum terms come from one sweep over the pairs and the density
 //! terms from another, so that a step can take the density rate at the new
-//! velocities (`wcsph`). They pass over a half list, each pair's term
-//! added to both particles (`half_rates`); the tests check them against
-//! each particle summing its own full list.
+//! velocities (`wcsph`); the first leaves each pair's kernel factors for
+//! the second. Both sweep a half Verlet list in cell order, each pair's
+//! term computed once and added to both particles (Newton's third law);
+//! the tests check them against each particle summing all of its own.
 
-use super::kernel::{Dimension, Kernel};
-use super::neighbours::{Neighbour, Neighbours};
+use super::kernel::Radial;
+use super::neighbours::{Chunk, Domain, VerletList};
 use rayon::prelude::*;
 
-/// What the operators need of the particles: fluid particles first, then
-/// wall particles, whose pressure and density are extrapolated from the
-/// fluid and whose velocity in the laminar term is the no-slip one
-/// (`walls`).
-pub struct Particles<'a> {
-    pub mass: &'a [f64],
-    pub density: &'a [f64],
-    /// p/ρ² and 1/ρ of each particle (`per_particle`), read per pair.
-    pub pressure_term: &'a [f64],
-    pub inverse_density: &'a [f64],
-    pub velocity: &'a [[f64; 3]],
-    /// The velocity the laminar viscosity sees: a fluid particle's own, a
-    /// wall particle's mirrored one.
-    pub viscous_velocity: &'a [[f64; 3]],
-    /// Particles below this index are fluid.
-    pub fluid: usize,
-    pub neighbours: &'a Neighbours,
-    /// (dW/dr)/r of each listed pair, aligned with `neighbours.entries`
-    /// (`pair_gradients`): both passes of a step read it.
-    pub pair_gradient: &'a [f64],
-    /// h [m].
-    pub smoothing_length: f64,
-}
-
-/// p/ρ² and 1/ρ of each particle, for pressures `p` and densities `rho`.
-pub fn per_particle(p: &[f64], rho: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    (
-        p.iter().zip(rho).map(|(p, r)| p / (r * r)).collect(),
-        rho.iter().map(|r| 1.0 / r).collect(),
-    )
-}
-
-/// (dW/dr)/r for every listed pair, in parallel; zero beyond the support.
-pub fn pair_gradients(
-    neighbours: &Neighbours,
-    kernel: Kernel,
-    dimension: Dimension,
-    h: f64,
-) -> Vec<f64> {
-    neighbours
-        .entries
-        .par_iter()
-        .map(|n| kernel.gradient(dimension, n.distance, h) / n.distance)
-        .collect()
-}
-
-/// The coefficients of the terms.
+/// One particle as the sweeps read it, at its place in the Verlet list:
+/// fluid places first, then wall places, whose density and pressure are
+/// extrapolated from the fluid (`walls`). In the plane it is eight
+/// numbers, one cache line, which the AVX2 sweeps load as two vectors.
+#[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Terms {
+pub struct Body<const D: usize> {
+    pub position: [f64; D],
+    pub velocity: [f64; D],
+    pub density: f64,
+    /// 1/ρ and p/ρ², read per pair.
+    pub inverse_density: f64,
+    pub pressure_term: f64,
+    pub mass: f64,
+}
+
+impl<const D: usize> Default for Body<D> {
+    fn default() -> Self {
+        Self {
+            position: [0.0; D],
+            velocity: [0.0; D],
+            density: 0.0,
+            inverse_density: 0.0,
+            pressure_term: 0.0,
+            mass: 0.0,
+        }
+    }
+}
+
+/// x_i − x_j in D dimensions, the minimum image on periodic axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Image<const D: usize> {
+    /// Half the length on a periodic axis, infinite on a bounded one.
+    pub half: [f64; D],
+    pub length: [f64; D],
+}
+
+impl<const D: usize> Image<D> {
+    pub fn of(domain: &Domain) -> Self {
+        Self {
+            half: std::array::from_fn(|a| {
+                if domain.periodic[a] {
+                    0.5 * domain.lengths[a]
+                } else {
+                    f64::INFINITY
+                }
+            }),
+            length: std::array::from_fn(|a| domain.lengths[a]),
+        }
+    }
+
+    #[inline(always)]
+    pub fn separation(&self, a: &[f64; D], b: &[f64; D]) -> [f64; D] {
+        std::array::from_fn(|k| self.wrap(k, a[k] - b[k]))
+    }
+
+    /// The minimum image of a difference d along axis k: (d + up) − down,
+    /// with up and down the length or zero, as the AVX2 sweeps compute it.
+    #[inline(always)]
+    pub fn wrap(&self, k: usize, d: f64) -> f64 {
+        let up = if d < -self.half[k] {
+            self.length[k]
+        } else {
+            0.0
+        };
+        let down = if d > self.half[k] {
+            self.length[k]
+        } else {
+            0.0
+        };
+        d + up - down
+    }
+}
+
+/// The coefficients of the terms, and the kernel and periodicity the
+/// pairs are measured with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Terms<const D: usize> {
     /// μ [Pa s].
     pub viscosity: f64,
-    /// Monaghan's α (dimensionless; 0 turns the term off).
-    pub artificial_viscosity: f64,
-    /// δ of the density diffusion (dimensionless; 0 turns it off).
-    pub density_diffusion: f64,
-    /// c0 [m/s], the speed in both.
-    pub sound_speed: f64,
+    /// α c0 h, the bulk viscosity's scale (0 turns it off) [m²/s].
+    pub bulk: f64,
+    /// 2 δ h c0, the density diffusion's (0 turns it off) [m²/s].
+    pub diffusion: f64,
+    /// η² = 0.01 h² [m²].
+    pub softening: f64,
+    pub kernel: Radial,
+    pub image: Image<D>,
 }
 
-impl Particles<'_> {
-    /// The listed neighbours of i with their (dW/dr)/r (a Verlet list also
-    /// lists pairs beyond the support, whose factor is zero).
-    fn near(&self, i: usize) -> impl Iterator<Item = (&Neighbour, f64)> {
-        let range = self.neighbours.offsets[i]..self.neighbours.offsets[i + 1];
-        self.neighbours.entries[range.clone()]
-            .iter()
-            .zip(self.pair_gradient[range].iter().copied())
+impl<const D: usize> Terms<D> {
+    /// The terms of viscosity μ, Monaghan's α and the diffusion's δ at
+    /// sound speed c0 and smoothing length h.
+    pub fn new(
+        viscosity: f64,
+        artificial_viscosity: f64,
+        density_diffusion: f64,
+        sound_speed: f64,
+        h: f64,
+        kernel: Radial,
+        domain: &Domain,
+    ) -> Self {
+        Self {
+            viscosity,
+            bulk: artificial_viscosity * sound_speed * h,
+            diffusion: 2.0 * density_diffusion * h * sound_speed,
+            softening: 0.01 * h * h,
+            kernel,
+            image: Image::of(domain),
+        }
     }
 
-    /// F_ij, the momentum pair term per unit neighbour mass: dv_i/dt gains
-    /// m_j F_ij from pressure, laminar and bulk viscosity, and for a fluid
-    /// pair dv_j/dt gains m_i F_ji = −m_i F_ij (the terms are symmetric in
-    /// i and j times ∇_i W_ij = −∇_j W_ji).
-    fn momentum_pair(&self, i: usize, n: &Neighbour, dw: f64, terms: &Terms) -> [f64; 3] {
-        let h = self.smoothing_length;
-        let (rho, v, vv) = (self.density, self.velocity, self.viscous_velocity);
-        let (pt, inv_rho) = (self.pressure_term, self.inverse_density);
-        let j = n.index;
-        let x = n.separation;
-        let r2 = n.distance * n.distance;
-        let inv_r2 = 1.0 / (r2 + 0.01 * h * h);
-        let mut scalar = -(pt[i] + pt[j]);
-        let bulk = terms.artificial_viscosity * terms.sound_speed * h;
-        if bulk > 0.0 {
-            let approach: f64 = (0..3).map(|a| (v[i][a] - v[j][a]) * x[a]).sum();
-            if approach < 0.0 {
-                // Π_ij = −α c0 h (v_ij·x_ij)/(r² + η²) / ρ̄_ij.
-                scalar += bulk * approach * inv_r2 * 2.0 / (rho[i] + rho[j]);
-            }
+    /// F_ij, the momentum pair term per unit neighbour mass, for a
+    /// partner j whose velocity in the laminar term is `viscous_j` (its
+    /// own for fluid, the mirrored one for a wall): dv_i/dt gains m_j F_ij
+    /// from pressure, laminar and bulk viscosity, and for a fluid pair
+    /// dv_j/dt gains m_i F_ji = −m_i F_ij (the terms are symmetric in i
+    /// and j times ∇_i W_ij = −∇_j W_ji). With it the pair's factors
+    /// [(dW/dr)/r, (dW/dr)/r · r²/(r² + η²)], which the density terms
+    /// reuse. One division serves 1/r, 1/(r² + η²) and 1/(ρ_i + ρ_j).
+    ///
+    /// The AVX2 sweeps (`lanes`) do this arithmetic, operation for
+    /// operation, on four pairs at once; any change here is a change
+    /// there.
+    #[inline(always)]
+    pub fn momentum_pair(
+        &self,
+        i: &Body<D>,
+        j: &Body<D>,
+        viscous_j: &[f64; D],
+    ) -> ([f64; D], [f64; 2]) {
+        let s = self.image.separation(&i.position, &j.position);
+        let mut r2 = s[0] * s[0];
+        let mut approach = (i.velocity[0] - j.velocity[0]) * s[0];
+        for (a, s) in s.iter().enumerate().skip(1) {
+            r2 += s * s;
+            approach += (i.velocity[a] - j.velocity[a]) * s;
         }
-        let laminar = 2.0 * terms.viscosity * inv_rho[i] * inv_rho[j] * dw * r2 * inv_r2;
-        std::array::from_fn(|a| scalar * dw * x[a] + laminar * (v[i][a] - vv[j][a]))
-    }
-
-    /// The continuity pair term dw v_ij·x_ij (the same for i and j), and
-    /// the diffusion's for i and for j, each per unit neighbour mass.
-    fn density_pair(&self, i: usize, n: &Neighbour, dw: f64, terms: &Terms) -> (f64, f64, f64) {
-        let (v, rho, inv_rho) = (self.velocity, self.density, self.inverse_density);
-        let j = n.index;
-        let continuity = dw
-            * (0..3)
-                .map(|a| (v[i][a] - v[j][a]) * n.separation[a])
-                .sum::<f64>();
-        if terms.density_diffusion == 0.0 || j >= self.fluid {
-            return (continuity, 0.0, 0.0);
-        }
-        let h = self.smoothing_length;
-        let r2 = n.distance * n.distance;
-        let laplacian =
-            terms.density_diffusion * h * terms.sound_speed * 2.0 * dw * r2 / (r2 + 0.01 * h * h);
+        let r = r2.sqrt();
+        let sum = i.density + j.density;
+        let soft = r2 + self.softening;
+        let inverse = 1.0 / (r * soft * sum);
+        let f = self.kernel.factor(r, inverse * soft * sum);
+        let inverse_soft = inverse * r * sum;
+        let shrunk = f * r2 * inverse_soft;
+        // Π_ij = −α c0 h (v_ij·x_ij)/(r² + η²) / ρ̄_ij for approaching
+        // pairs.
+        let approach = if approach < 0.0 { approach } else { 0.0 };
+        let scalar = -(i.pressure_term + j.pressure_term)
+            + self.bulk * approach * inverse_soft * 2.0 * (inverse * r * soft);
+        let laminar = 2.0 * self.viscosity * i.inverse_density * j.inverse_density * shrunk;
         (
-            continuity,
-            (rho[i] * inv_rho[j] - 1.0) * laplacian,
-            (rho[j] * inv_rho[i] - 1.0) * laplacian,
+            std::array::from_fn(|a| scalar * f * s[a] + laminar * (i.velocity[a] - viscous_j[a])),
+            [f, shrunk],
         )
     }
 
-    /// dv/dt and dρ/dt of every fluid particle from a half list: each fluid
-    /// pair listed once, under its lower index, and each fluid–wall pair
-    /// under the fluid particle. Every pair term is computed once and added
-    /// to both particles (Newton's third law), which halves the work of the
-    /// full lists `momentum` and `density_rate` read.
-    ///
-    /// The owners are cut into `HALF_CHUNKS` ranges whatever the thread
-    /// count; each range adds into its own accumulators, which are then
-    /// summed range by range in order, so the result is the same on any
-    /// machine. With `momentum` it returns dv/dt (and no densities), else
-    /// dρ/dt (and no accelerations): a step takes them at different
-    /// velocities.
-    pub fn half_rates(&self, terms: &Terms, momentum: bool) -> (Vec<[f64; 3]>, Vec<f64>) {
-        let fluid = self.fluid;
-        let bounds: Vec<usize> = (0..=HALF_CHUNKS).map(|c| c * fluid / HALF_CHUNKS).collect();
-        // Each range's accumulators cover its owners and every fluid
-        // neighbour they list: [start, end).
-        let chunks: Vec<Chunk> = (0..HALF_CHUNKS)
-            .into_par_iter()
-            .map(|c| {
-                let (start, stop) = (bounds[c], bounds[c + 1]);
-                let end = (start..stop)
-                    .flat_map(|i| self.neighbours.of(i).iter().map(|n| n.index))
-                    .filter(|&j| j < fluid)
-                    .max()
-                    .map_or(stop, |j| j.max(stop - 1) + 1);
-                let span = end - start;
-                let mut acc = vec![[0.0; 3]; if momentum { span } else { 0 }];
-                let mut rate = vec![0.0; if momentum { 0 } else { span }];
-                for i in start..stop {
-                    for (n, dw) in self.near(i) {
-                        let j = n.index;
-                        let (mi, mj) = (self.mass[i], self.mass[j]);
-                        if momentum {
-                            let f = self.momentum_pair(i, n, dw, terms);
-                            for a in 0..3 {
-                                acc[i - start][a] += mj * f[a];
-                            }
-                            if j < fluid {
-                                for a in 0..3 {
-                                    acc[j - start][a] -= mi * f[a];
-                                }
-                            }
-                        } else {
-                            let (continuity, to_i, to_j) = self.density_pair(i, n, dw, terms);
-                            rate[i - start] += mj * (continuity + to_i);
-                            if j < fluid {
-                                rate[j - start] += mi * (continuity + to_j);
-                            }
-                        }
-                    }
-                }
-                Chunk {
-                    start,
-                    span,
-                    acc,
-                    rate,
-                }
-            })
-            .collect();
-        let covering = |i: usize| {
-            chunks
-                .iter()
-                .filter(move |c| i >= c.start && i - c.start < c.span)
-                .map(move |c| (i - c.start, &c.acc, &c.rate))
+    /// The continuity pair term (dW/dr)/r v_ij·x_ij, the same for i and j,
+    /// per unit neighbour mass.
+    #[inline(always)]
+    pub fn continuity_pair(&self, i: &Body<D>, j: &Body<D>, factors: [f64; 2]) -> f64 {
+        let s = self.image.separation(&i.position, &j.position);
+        let mut dot = (i.velocity[0] - j.velocity[0]) * s[0];
+        for (a, s) in s.iter().enumerate().skip(1) {
+            dot += (i.velocity[a] - j.velocity[a]) * s;
+        }
+        factors[0] * dot
+    }
+
+    /// The density diffusion of a fluid pair, for i and for j, per unit
+    /// neighbour mass.
+    #[inline(always)]
+    pub fn diffusion_pair(&self, i: &Body<D>, j: &Body<D>, factors: [f64; 2]) -> (f64, f64) {
+        let laplacian = self.diffusion * factors[1];
+        (
+            (i.density * j.inverse_density - 1.0) * laplacian,
+            (j.density * i.inverse_density - 1.0) * laplacian,
+        )
+    }
+}
+
+/// The sweeps over a Verlet list's pairs.
+pub struct Sweep<'a, const D: usize> {
+    /// By place: fluid, then walls.
+    pub bodies: &'a [Body<D>],
+    /// The walls' mirrored velocities, by wall place (place − fluid).
+    pub mirrored: &'a [[f64; D]],
+    pub list: &'a VerletList,
+    pub terms: &'a Terms<D>,
+    /// Whether to take the AVX2 lanes where the processor has them (the
+    /// same numbers, bit for bit; the tests compare the two).
+    pub lanes: bool,
+}
+
+impl<const D: usize> Sweep<'_, D> {
+    /// dv/dt of every fluid place from pressure, laminar and bulk
+    /// viscosity and the body force g into `out` [m/s²], and each pair's
+    /// factors, by slot, into `factors` for `density`; returns the largest
+    /// |dv/dt|. `scratch` keeps the chunks' accumulators from step to step.
+    pub fn momentum(
+        &self,
+        body_force: [f64; D],
+        factors: &mut Vec<[f64; 2]>,
+        scratch: &mut Vec<Vec<[f64; D]>>,
+        out: &mut Vec<[f64; D]>,
+    ) -> f64 {
+        factors.resize(self.list.partners().len(), [0.0; 2]);
+        let shares = split_by_chunk(self.list, factors.as_mut_slice());
+        let work = |c: &Chunk, acc: &mut [[f64; D]], factors: &mut [[f64; 2]]| {
+            if self.lanes && super::lanes::momentum(self, c, acc, factors) {
+                return;
+            }
+            self.momentum_chunk(c, acc, factors)
         };
-        if momentum {
-            let acc = (0..fluid)
-                .into_par_iter()
-                .map(|i| {
-                    let mut sum = [0.0; 3];
-                    for (k, a, _) in covering(i) {
-                        for c in 0..3 {
-                            sum[c] += a[k][c];
-                        }
-                    }
-                    sum
-                })
-                .collect();
-            (acc, Vec::new())
-        } else {
-            let rate = (0..fluid)
-                .into_par_iter()
-                .map(|i| covering(i).map(|(k, _, r)| r[k]).sum())
-                .collect();
-            (Vec::new(), rate)
+        let finish = |a: &mut [f64; D]| {
+            for (c, g) in a.iter_mut().zip(body_force) {
+                *c += g;
+            }
+            a.iter().map(|c| c * c).sum::<f64>().sqrt()
+        };
+        chunked(self.list, shares, scratch, out, [0.0; D], work, finish)
+    }
+
+    /// One chunk's momentum terms into its accumulator, pair by pair.
+    fn momentum_chunk(&self, c: &Chunk, acc: &mut [[f64; D]], factors: &mut [[f64; 2]]) {
+        let (list, bodies, terms) = (self.list, self.bodies, self.terms);
+        let (start, base, fluid) = (
+            c.owners.start,
+            list.slots(c.owners.clone()).start,
+            list.fluid(),
+        );
+        for i in c.owners.clone() {
+            let bi = &bodies[i];
+            let mut own = [0.0; D];
+            for slot in list.fluid_slots(i) {
+                let j = list.partners()[slot] as usize;
+                let bj = &bodies[j];
+                let (force, f) = terms.momentum_pair(bi, bj, &bj.velocity);
+                let into_j = &mut acc[j - start];
+                for a in 0..D {
+                    own[a] += bj.mass * force[a];
+                    into_j[a] -= bi.mass * force[a];
+                }
+                factors[slot - base] = f;
+            }
+            for slot in list.wall_slots(i) {
+                let j = list.partners()[slot] as usize;
+                let bj = &bodies[j];
+                let (force, f) = terms.momentum_pair(bi, bj, &self.mirrored[j - fluid]);
+                for a in 0..D {
+                    own[a] += bj.mass * force[a];
+                }
+                factors[slot - base] = f;
+            }
+            for a in 0..D {
+                acc[i - start][a] += own[a];
+            }
+        }
+    }
+
+    /// dρ/dt of every fluid place from continuity and density diffusion
+    /// into `out` [kg/(m³ s)], with the factors `momentum` left.
+    pub fn density(&self, factors: &[[f64; 2]], scratch: &mut Vec<Vec<f64>>, out: &mut Vec<f64>) {
+        let shares = split_by_chunk(self.list, factors);
+        let work = |c: &Chunk, acc: &mut [f64], factors: &[[f64; 2]]| {
+            if self.lanes && super::lanes::density(self, c, acc, factors) {
+                return;
+            }
+            self.density_chunk(c, acc, factors)
+        };
+        chunked(self.list, shares, scratch, out, 0.0, work, |_| 0.0);
+    }
+
+    /// One chunk's density terms into its accumulator, pair by pair.
+    fn density_chunk(&self, c: &Chunk, acc: &mut [f64], factors: &[[f64; 2]]) {
+        let (list, bodies, terms) = (self.list, self.bodies, self.terms);
+        let (start, base) = (c.owners.start, list.slots(c.owners.clone()).start);
+        for i in c.owners.clone() {
+            let bi = &bodies[i];
+            let mut own = 0.0;
+            for slot in list.fluid_slots(i) {
+                let j = list.partners()[slot] as usize;
+                let bj = &bodies[j];
+                let f = factors[slot - base];
+                let continuity = terms.continuity_pair(bi, bj, f);
+                let (to_i, to_j) = terms.diffusion_pair(bi, bj, f);
+                own += bj.mass * (continuity + to_i);
+                acc[j - start] += bi.mass * (continuity + to_j);
+            }
+            // Across a wall the extrapolated density carries the
+            // hydrostatic jump, which the diffusion must not smooth.
+            for slot in list.wall_slots(i) {
+                let bj = &bodies[list.partners()[slot] as usize];
+                own += bj.mass * terms.continuity_pair(bi, bj, factors[slot - base]);
+            }
+            acc[i - start] += own;
         }
     }
 }
 
-/// The owner ranges of `half_rates`: a few per thread on any machine this
-/// runs on, and fixed, so that sums do not depend on the thread count.
-pub const HALF_CHUNKS: usize = 16;
+/// Anything a chunk's pairs can be handed by slot: split into one piece
+/// per chunk, over the slots its owners list.
+trait Slots: Sized {
+    fn split_at(self, at: usize) -> (Self, Self);
+}
 
-/// One owner range's accumulators in `half_rates`, over the particles
-/// [start, start + span): its owners and the fluid neighbours they list.
-struct Chunk {
-    start: usize,
-    span: usize,
-    acc: Vec<[f64; 3]>,
-    rate: Vec<f64>,
+impl<T> Slots for &[T] {
+    fn split_at(self, at: usize) -> (Self, Self) {
+        <[T]>::split_at(self, at)
+    }
+}
+
+impl<T> Slots for &mut [T] {
+    fn split_at(self, at: usize) -> (Self, Self) {
+        self.split_at_mut(at)
+    }
+}
+
+fn split_by_chunk<S: Slots>(list: &VerletList, mut rest: S) -> Vec<S> {
+    let mut pieces = Vec::with_capacity(list.chunks().len());
+    for c in list.chunks() {
+        let (piece, after) = rest.split_at(list.slots(c.owners.clone()).len());
+        pieces.push(piece);
+        rest = after;
+    }
+    pieces
+}
+
+/// Runs `work` on every chunk of `list` in parallel, each with its piece
+/// and its accumulator over the places its pairs reach (zeroed), then sums
+/// the accumulators into `out`, one value per fluid place, chunk by chunk
+/// in order: the same sums whatever the thread count. `finish` then
+/// completes each value in place; the largest number it returns is
+/// returned.
+fn chunked<T, P>(
+    list: &VerletList,
+    pieces: Vec<P>,
+    scratch: &mut Vec<Vec<T>>,
+    out: &mut Vec<T>,
+    zero: T,
+    work: impl Fn(&Chunk, &mut [T], P) + Sync,
+    finish: impl Fn(&mut T) -> f64 + Sync,
+) -> f64
+where
+    T: Copy + Send + Sync + Sum,
+    P: Send,
+{
+    let chunks = list.chunks();
+    scratch.resize_with(chunks.len(), Vec::new);
+    scratch
+        .par_iter_mut()
+        .zip(chunks)
+        .zip(pieces)
+        .for_each(|((acc, c), piece)| {
+            acc.clear();
+            acc.resize(c.end - c.owners.start, zero);
+            work(c, acc, piece);
+        });
+    out.clear();
+    out.resize(list.fluid(), zero);
+    let mut rest: &mut [T] = out;
+    let mut ranges = Vec::with_capacity(chunks.len());
+    for c in chunks {
+        let (piece, after) = rest.split_at_mut(c.owners.len());
+        ranges.push((c.owners.start, piece));
+        rest = after;
+    }
+    let scratch = &*scratch;
+    ranges
+        .into_par_iter()
+        .map(|(start, piece)| {
+            let stop = start + piece.len();
+            for (c, acc) in chunks.iter().zip(scratch) {
+                for k in c.owners.start.max(start)..c.end.min(stop) {
+                    piece[k - start].add(&acc[k - c.owners.start]);
+                }
+            }
+            piece.iter_mut().map(&finish).fold(0.0, f64::max)
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// What an accumulator adds.
+trait Sum {
+    fn add(&mut self, other: &Self);
+}
+
+impl Sum for f64 {
+    #[inline(always)]
+    fn add(&mut self, other: &Self) {
+        *self += other;
+    }
+}
+
+impl<const D: usize> Sum for [f64; D] {
+    #[inline(always)]
+    fn add(&mut self, other: &Self) {
+        for a in 0..D {
+            self[a] += other[a];
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sph::neighbours::{Domain, candidates_within, neighbours};
+    use crate::sph::kernel::{Dimension, Kernel};
     use std::f64::consts::PI;
 
-    /// The full-list sums, the reference `half_rates` is checked against:
-    /// each particle adds its own neighbours' terms.
-    impl Particles<'_> {
-        /// dv_i/dt from pressure, laminar and bulk viscosity (body force
-        /// excluded) [m/s²], over i's listed neighbours.
-        fn momentum(&self, i: usize, terms: &Terms) -> [f64; 3] {
-            let mut acc = [0.0; 3];
-            for (n, dw) in self.near(i) {
-                let f = self.momentum_pair(i, n, dw, terms);
-                for a in 0..3 {
-                    acc[a] += self.mass[n.index] * f[a];
-                }
-            }
-            acc
+    /// Particles in the state's order, fluid first.
+    #[derive(Clone)]
+    struct Cloud {
+        x: Vec<[f64; 3]>,
+        velocity: Vec<[f64; 3]>,
+        viscous: Vec<[f64; 3]>,
+        mass: Vec<f64>,
+        density: Vec<f64>,
+        pressure: Vec<f64>,
+        fluid: usize,
+    }
+
+    impl Cloud {
+        /// Its bodies at their places in `list`, and the walls' mirrored
+        /// velocities.
+        fn bodies(&self, list: &VerletList) -> (Vec<Body<2>>, Vec<[f64; 2]>) {
+            let bodies = list
+                .order()
+                .iter()
+                .map(|&i| Body {
+                    position: [self.x[i][0], self.x[i][1]],
+                    velocity: [self.velocity[i][0], self.velocity[i][1]],
+                    mass: self.mass[i],
+                    density: self.density[i],
+                    inverse_density: 1.0 / self.density[i],
+                    pressure_term: self.pressure[i] / (self.density[i] * self.density[i]),
+                })
+                .collect();
+            let mirrored = list.order()[self.fluid..]
+                .iter()
+                .map(|&i| [self.viscous[i][0], self.viscous[i][1]])
+                .collect();
+            (bodies, mirrored)
         }
 
-        /// dρ_i/dt from continuity and density diffusion [kg/(m³ s)], over
-        /// i's listed neighbours.
-        fn density_rate(&self, i: usize, terms: &Terms) -> f64 {
-            self.near(i)
-                .map(|(n, dw)| {
-                    let (continuity, diffusion, _) = self.density_pair(i, n, dw, terms);
-                    self.mass[n.index] * (continuity + diffusion)
+        /// dv/dt and dρ/dt of the fluid in the state's order, by the
+        /// sweeps over a Verlet list.
+        fn swept(
+            &self,
+            domain: &Domain,
+            h: f64,
+            terms: &Terms<2>,
+            lanes: bool,
+        ) -> (Vec<[f64; 2]>, Vec<f64>) {
+            let mut list = VerletList::new(Kernel::SUPPORT * h, 0.2 * h);
+            list.refresh(&self.x[..self.fluid], &self.x[self.fluid..], domain);
+            let (bodies, mirrored) = self.bodies(&list);
+            let sweep = Sweep {
+                bodies: &bodies,
+                mirrored: &mirrored,
+                list: &list,
+                terms,
+                lanes,
+            };
+            let (mut factors, mut acc, mut rate) = (Vec::new(), Vec::new(), Vec::new());
+            sweep.momentum([0.0; 2], &mut factors, &mut Vec::new(), &mut acc);
+            sweep.density(&factors, &mut Vec::new(), &mut rate);
+            let mut by_index = (vec![[0.0; 2]; self.fluid], vec![0.0; self.fluid]);
+            for (k, &i) in list.order()[..self.fluid].iter().enumerate() {
+                by_index.0[i] = acc[k];
+                by_index.1[i] = rate[k];
+            }
+            by_index
+        }
+
+        /// The same rates with every fluid particle summing the terms of
+        /// all particles within the support, its own list in full.
+        fn summed(&self, domain: &Domain, h: f64, terms: &Terms<2>) -> (Vec<[f64; 2]>, Vec<f64>) {
+            let mut list = VerletList::new(Kernel::SUPPORT * h, 0.0);
+            list.refresh(&self.x, &[], domain);
+            let (bodies, _) = Cloud {
+                fluid: self.x.len(),
+                ..self.clone()
+            }
+            .bodies(&list);
+            let mut place = vec![0; self.x.len()];
+            for (k, &i) in list.order().iter().enumerate() {
+                place[i] = k;
+            }
+            let support = Kernel::SUPPORT * h;
+            (0..self.fluid)
+                .map(|i| {
+                    let bi = &bodies[place[i]];
+                    let (mut acc, mut rate) = ([0.0; 2], 0.0);
+                    for j in (0..self.x.len()).filter(|&j| j != i) {
+                        let s = domain.separation(&self.x[i], &self.x[j]);
+                        if (s[0] * s[0] + s[1] * s[1]).sqrt() >= support {
+                            continue;
+                        }
+                        let bj = &bodies[place[j]];
+                        let viscous = [self.viscous[j][0], self.viscous[j][1]];
+                        let (force, f) = terms.momentum_pair(bi, bj, &viscous);
+                        for a in 0..2 {
+                            acc[a] += bj.mass * force[a];
+                        }
+                        let diffusion = if j < self.fluid {
+                            terms.diffusion_pair(bi, bj, f).0
+                        } else {
+                            0.0
+                        };
+                        rate += bj.mass * (terms.continuity_pair(bi, bj, f) + diffusion);
+                    }
+                    (acc, rate)
                 })
-                .sum()
+                .unzip()
         }
     }
 
@@ -300,6 +564,12 @@ mod tests {
         (x, domain)
     }
 
+    fn terms(h: f64, domain: &Domain, coefficients: [f64; 4]) -> Terms<2> {
+        let [viscosity, alpha, delta, c0] = coefficients;
+        let kernel = Kernel::CubicSpline.at(Dimension::Two, h);
+        Terms::new(viscosity, alpha, delta, c0, h, kernel, domain)
+    }
+
     /// Uniform pressure pushes nothing, a rigid translation compresses,
     /// shears and diffuses nothing, and pairwise forces conserve momentum:
     /// on a periodic lattice each is zero to rounding.
@@ -307,62 +577,41 @@ mod tests {
     fn uniform_states_are_at_rest() {
         let (x, domain) = lattice(16, 1.0);
         let h = 1.3 / 16.0;
-        let lists = neighbours(&x, &domain, Kernel::SUPPORT * h);
-        let gradient = pair_gradients(&lists, Kernel::CubicSpline, Dimension::Two, h);
         let n = x.len();
-        let mass = vec![1000.0 / (16.0 * 16.0); n];
-        let density = vec![1000.0; n];
-        let translating = vec![[0.3, -0.2, 0.0]; n];
-        let p = vec![1.0e4; n];
-        let varying: Vec<f64> = (0..n).map(|k| 1e4 * (1.0 + (k as f64).sin())).collect();
-        let terms = Terms {
-            viscosity: 1e-3,
-            artificial_viscosity: 0.1,
-            density_diffusion: 0.1,
-            sound_speed: 1.0,
+        let mut cloud = Cloud {
+            velocity: vec![[0.3, -0.2, 0.0]; n],
+            viscous: vec![[0.3, -0.2, 0.0]; n],
+            mass: vec![1000.0 / (16.0 * 16.0); n],
+            density: vec![1000.0; n],
+            pressure: vec![1.0e4; n],
+            fluid: n,
+            x,
         };
-        let uniform_terms = per_particle(&p, &density);
-        let varying_terms = per_particle(&varying, &density);
-        let particles = |pressure: &'static str| {
-            let (pt, inv) = match pressure {
-                "uniform" => &uniform_terms,
-                _ => &varying_terms,
-            };
-            Particles {
-                mass: &mass,
-                density: &density,
-                pressure_term: pt,
-                inverse_density: inv,
-                velocity: &translating,
-                viscous_velocity: &translating,
-                fluid: n,
-                neighbours: &lists,
-                pair_gradient: &gradient,
-                smoothing_length: h,
-            }
-        };
-        let mut total = [0.0; 3];
-        for (i, m) in mass.iter().enumerate() {
-            assert!(particles("uniform").density_rate(i, &terms).abs() < 1e-9);
-            let a = particles("uniform").momentum(i, &terms);
-            assert!(a.iter().all(|c| c.abs() < 1e-9), "{a:?}");
-            let b = particles("varying").momentum(i, &terms);
-            for c in 0..3 {
-                total[c] += m * b[c];
-            }
-        }
+        let terms = terms(h, &domain, [1e-3, 0.1, 0.1, 1.0]);
+        let (acc, rate) = cloud.swept(&domain, h, &terms, true);
+        assert!(rate.iter().all(|r| r.abs() < 1e-9), "{rate:?}");
+        assert!(acc.iter().flatten().all(|c| c.abs() < 1e-9), "{acc:?}");
         // Σ_i m_i a_i = 0 for any pressures: pairwise antisymmetry.
+        cloud.pressure = (0..n).map(|k| 1e4 * (1.0 + (k as f64).sin())).collect();
+        let (acc, _) = cloud.swept(&domain, h, &terms, true);
+        let total: [f64; 2] = std::array::from_fn(|a| {
+            acc.iter()
+                .zip(&cloud.mass)
+                .map(|(acc, m)| m * acc[a])
+                .sum::<f64>()
+        });
         assert!(total.iter().all(|c| c.abs() < 1e-6), "{total:?}");
     }
 
-    /// The half list gives the full lists' rates: each pair once, added to
-    /// both particles, against every particle summing its own neighbours,
-    /// on a disordered lattice with varying pressure, density and velocity,
-    /// all terms on, and the last rows standing in for walls (mirrored
+    /// The sweeps over the half list give what each particle summing all
+    /// of its neighbours gives: each pair once, added to both particles
+    /// and gathered over the chunks, against the full sums, on a
+    /// disordered lattice with varying pressure, density and velocity, all
+    /// terms on, and the last rows standing in for walls (mirrored
     /// velocities, no rates of their own); equal to rounding (1e-12 of the
     /// largest rate).
     #[test]
-    fn the_half_list_gives_the_full_lists_rates() {
+    fn the_half_list_gives_the_full_sums() {
         let (x0, domain) = lattice(20, 1.0);
         let x: Vec<[f64; 3]> = x0
             .iter()
@@ -380,67 +629,35 @@ mod tests {
         let n = x.len();
         let fluid = n - 60;
         let h = 1.3 / 20.0;
-        let mass: Vec<f64> = (0..n)
-            .map(|k| 2.5 * (1.0 + 0.1 * (k as f64).sin()))
-            .collect();
-        let density: Vec<f64> = (0..n)
-            .map(|k| 1000.0 * (1.0 + 0.01 * (0.3 * k as f64).cos()))
-            .collect();
-        let pressure: Vec<f64> = (0..n)
-            .map(|k| 1e3 * (1.0 + (0.2 * k as f64).sin()))
-            .collect();
         let velocity: Vec<[f64; 3]> = (0..n)
             .map(|k| [(0.1 * k as f64).sin(), (0.17 * k as f64).cos(), 0.0])
             .collect();
-        let viscous: Vec<[f64; 3]> = (0..n)
-            .map(|k| {
-                if k < fluid {
-                    velocity[k]
-                } else {
-                    [-velocity[k][0], 0.3, 0.0]
-                }
-            })
-            .collect();
-        let (pressure_term, inverse_density) = per_particle(&pressure, &density);
-        let terms = Terms {
-            viscosity: 1.0,
-            artificial_viscosity: 0.2,
-            density_diffusion: 0.1,
-            sound_speed: 10.0,
+        let cloud = Cloud {
+            viscous: (0..n)
+                .map(|k| {
+                    if k < fluid {
+                        velocity[k]
+                    } else {
+                        [-velocity[k][0], 0.3, 0.0]
+                    }
+                })
+                .collect(),
+            velocity,
+            mass: (0..n)
+                .map(|k| 2.5 * (1.0 + 0.1 * (k as f64).sin()))
+                .collect(),
+            density: (0..n)
+                .map(|k| 1000.0 * (1.0 + 0.01 * (0.3 * k as f64).cos()))
+                .collect(),
+            pressure: (0..n)
+                .map(|k| 1e3 * (1.0 + (0.2 * k as f64).sin()))
+                .collect(),
+            fluid,
+            x,
         };
-        let support = Kernel::SUPPORT * h;
-        let particles =
-            |lists: &Neighbours, gradient: &[f64], half: bool| -> (Vec<[f64; 3]>, Vec<f64>) {
-                let p = Particles {
-                    mass: &mass,
-                    density: &density,
-                    pressure_term: &pressure_term,
-                    inverse_density: &inverse_density,
-                    velocity: &velocity,
-                    viscous_velocity: &viscous,
-                    fluid,
-                    neighbours: lists,
-                    pair_gradient: gradient,
-                    smoothing_length: h,
-                };
-                if half {
-                    (p.half_rates(&terms, true).0, p.half_rates(&terms, false).1)
-                } else {
-                    (
-                        (0..fluid).map(|i| p.momentum(i, &terms)).collect(),
-                        (0..fluid).map(|i| p.density_rate(i, &terms)).collect(),
-                    )
-                }
-            };
-        let full = candidates_within(&x, &domain, support, &|i, j| i < fluid || j < fluid);
-        let half = candidates_within(&x, &domain, support, &|i, j| match (i < fluid, j < fluid) {
-            (true, true) => i < j,
-            (false, false) => false,
-            _ => true,
-        });
-        let gradient = |l: &Neighbours| pair_gradients(l, Kernel::CubicSpline, Dimension::Two, h);
-        let (acc, rate) = particles(&full, &gradient(&full), false);
-        let (half_acc, half_rate) = particles(&half, &gradient(&half), true);
+        let terms = terms(h, &domain, [1.0, 0.2, 0.1, 10.0]);
+        let (acc, rate) = cloud.summed(&domain, h, &terms);
+        let (half_acc, half_rate) = cloud.swept(&domain, h, &terms, true);
         let largest = acc.iter().flatten().fold(0.0f64, |m, a| m.max(a.abs()));
         for (a, b) in acc.iter().flatten().zip(half_acc.iter().flatten()) {
             assert!((a - b).abs() < 1e-12 * largest, "{a} against {b}");
@@ -462,43 +679,28 @@ mod tests {
     fn the_viscous_operator_converges_to_the_laplacian_at_second_order() {
         let (length, nu, rho0) = (1.0, 1e-3, 1000.0);
         let mut errors = Vec::new();
-        let resolutions = [16, 32, 64];
-        for n in resolutions {
+        for n in [16, 32, 64] {
             let (x, domain) = lattice(n, length);
             let h = 1.3 * length / n as f64;
-            let lists = neighbours(&x, &domain, Kernel::SUPPORT * h);
-            let gradient = pair_gradients(&lists, Kernel::CubicSpline, Dimension::Two, h);
             let count = x.len();
-            let mass = vec![rho0 * (length / n as f64).powi(2); count];
-            let density = vec![rho0; count];
             let k = 2.0 * PI / length;
             let velocity: Vec<[f64; 3]> = x.iter().map(|p| [(k * p[1]).sin(), 0.0, 0.0]).collect();
-            let pressure = vec![0.0; count];
-            let (pressure_term, inverse_density) = per_particle(&pressure, &density);
-            let particles = Particles {
-                mass: &mass,
-                density: &density,
-                pressure_term: &pressure_term,
-                inverse_density: &inverse_density,
-                velocity: &velocity,
-                viscous_velocity: &velocity,
+            let cloud = Cloud {
+                viscous: velocity.clone(),
+                velocity,
+                mass: vec![rho0 * (length / n as f64).powi(2); count],
+                density: vec![rho0; count],
+                pressure: vec![0.0; count],
                 fluid: count,
-                neighbours: &lists,
-                pair_gradient: &gradient,
-                smoothing_length: h,
+                x,
             };
-            let terms = Terms {
-                viscosity: nu * rho0,
-                artificial_viscosity: 0.0,
-                density_diffusion: 0.0,
-                sound_speed: 1.0,
-            };
+            let terms = terms(h, &domain, [nu * rho0, 0.0, 0.0, 1.0]);
+            let (acc, _) = cloud.swept(&domain, h, &terms, true);
             let amplitude = nu * k * k;
-            let error = (0..count)
-                .map(|i| {
-                    let a = particles.momentum(i, &terms);
-                    (a[0] + amplitude * (k * x[i][1]).sin()).abs() / amplitude
-                })
+            let error = acc
+                .iter()
+                .zip(&cloud.x)
+                .map(|(a, p)| (a[0] + amplitude * (k * p[1]).sin()).abs() / amplitude)
                 .fold(0.0, f64::max);
             errors.push(error);
         }

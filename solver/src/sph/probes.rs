@@ -122,6 +122,7 @@ mod tests {
             position,
             walls: Walls::default(),
             neighbour_list: Default::default(),
+            workspace: Default::default(),
         };
         let evaluation = Evaluation {
             acceleration: vec![[0.0; 3]; n * n],

@@ -18,8 +18,7 @@
 //! state: ρ0, p(ρ0), v_w.
 
 use super::eos::Eos;
-use super::kernel::{Dimension, Kernel};
-use super::neighbours::Neighbour;
+use super::kernel::Radial;
 
 /// The wall particles: positions [m], prescribed velocities [m/s] and
 /// masses [kg] (ρ0 Δ^d on a lattice of spacing Δ).
@@ -41,7 +40,7 @@ impl Walls {
 }
 
 /// What the fluid imposes on one wall particle.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WallState {
     /// p_w [Pa] and ρ_w [kg/m³].
     pub pressure: f64,
@@ -50,55 +49,65 @@ pub struct WallState {
     pub viscous_velocity: [f64; 3],
 }
 
-/// The fluid a wall particle is extrapolated from.
+/// One fluid particle a wall particle sees.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<const D: usize> {
+    pub pressure: f64,
+    pub density: f64,
+    pub velocity: [f64; D],
+    /// x_w − x_f and its length [m].
+    pub separation: [f64; D],
+    pub distance: f64,
+}
+
+/// What the extrapolation needs of the fluid: its law, the kernel at its
+/// h, and the body force.
 pub struct FluidField<'a> {
-    pub pressure: &'a [f64],
-    pub density: &'a [f64],
-    pub velocity: &'a [[f64; 3]],
     pub eos: &'a Eos,
-    pub kernel: Kernel,
-    pub dimension: Dimension,
-    pub smoothing_length: f64,
+    pub kernel: Radial,
     /// g [m/s²].
     pub body_force: [f64; 3],
 }
 
 impl FluidField<'_> {
     /// The state of a wall particle moving at `velocity` (constant, so
-    /// a_w = 0) with `neighbours`, of which those of index below the
-    /// fluid's count are fluid particles.
-    pub fn wall_state(&self, velocity: [f64; 3], neighbours: &[Neighbour]) -> WallState {
-        let fluid = self.pressure.len();
-        let (mut weight, mut pressure, mut mirrored) = (0.0, 0.0, [0.0; 3]);
-        for n in neighbours.iter().filter(|n| n.index < fluid) {
-            let f = n.index;
-            let w = self
-                .kernel
-                .value(self.dimension, n.distance, self.smoothing_length);
-            // n.separation = x_w − x_f.
-            let head: f64 = (0..3).map(|a| self.body_force[a] * n.separation[a]).sum();
+    /// a_w = 0) from the fluid particles in its support.
+    pub fn wall_state<const D: usize>(
+        &self,
+        velocity: [f64; D],
+        fluid: impl Iterator<Item = Sample<D>>,
+    ) -> WallState {
+        let (mut weight, mut pressure, mut mirrored) = (0.0, 0.0, [0.0; D]);
+        for f in fluid {
+            let w = self.kernel.value(f.distance);
+            let head: f64 = (0..D).map(|a| self.body_force[a] * f.separation[a]).sum();
             weight += w;
-            pressure += (self.pressure[f] + self.density[f] * head) * w;
-            for (m, v) in mirrored.iter_mut().zip(self.velocity[f]) {
+            pressure += (f.pressure + f.density * head) * w;
+            for (m, v) in mirrored.iter_mut().zip(f.velocity) {
                 *m += v * w;
             }
         }
+        let mut viscous_velocity = [0.0; 3];
         if weight == 0.0 {
             let density = self.eos.reference_density();
+            viscous_velocity[..D].copy_from_slice(&velocity);
             return WallState {
                 pressure: self.eos.pressure(density, 0.0),
                 density,
-                viscous_velocity: velocity,
+                viscous_velocity,
             };
         }
         // A wall pulls on no fluid: below a free surface the extrapolation
         // would give tension and suck the fluid into the wall.
         let pressure =
             (pressure / weight).max(self.eos.pressure(self.eos.reference_density(), 0.0));
+        for a in 0..D {
+            viscous_velocity[a] = 2.0 * velocity[a] - mirrored[a] / weight;
+        }
         WallState {
             pressure,
             density: self.eos.density(pressure),
-            viscous_velocity: std::array::from_fn(|a| 2.0 * velocity[a] - mirrored[a] / weight),
+            viscous_velocity,
         }
     }
 }
@@ -106,6 +115,7 @@ impl FluidField<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sph::kernel::{Dimension, Kernel};
     use crate::sph::neighbours::{Domain, neighbours};
     use approx::assert_relative_eq;
 
@@ -156,19 +166,21 @@ mod tests {
             .map(|p| [shear * p[1], 0.0, 0.0])
             .collect();
         let field = FluidField {
-            pressure: &pressure,
-            density: &vec![rho0; fluid],
-            velocity: &velocity,
             eos: &eos,
-            kernel: Kernel::CubicSpline,
-            dimension: Dimension::Two,
-            smoothing_length: h,
+            kernel: Kernel::CubicSpline.at(Dimension::Two, h),
             body_force: [0.0, -g, 0.0],
         };
         let mut held = 0;
         for w in fluid..x.len() {
-            let state = field.wall_state([0.0; 3], lists.of(w));
             let fluid_neighbours: Vec<_> = lists.of(w).iter().filter(|n| n.index < fluid).collect();
+            let samples = fluid_neighbours.iter().map(|n| Sample {
+                pressure: pressure[n.index],
+                density: rho0,
+                velocity: velocity[n.index],
+                separation: n.separation,
+                distance: n.distance,
+            });
+            let state = field.wall_state([0.0; 3], samples);
             if fluid_neighbours.is_empty() {
                 // The third layer lies beyond 2h = 2.6Δ of every fluid particle.
                 assert_eq!(state.density, rho0);

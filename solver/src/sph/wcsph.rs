@@ -9,7 +9,15 @@
 //! with the time step limited by the CFL condition Δt ≤ 0.25 h/(c0 + |v|),
 //! the viscous condition Δt ≤ 0.125 h²/ν and the force condition
 //! Δt ≤ 0.25 √(h/|a|) (Morris et al. 1997, eqs. 17–19). Wall particles move
-//! with their prescribed velocities.
+//! with their prescribed velocities. In d dimensions only the first d
+//! components of positions and velocities enter; the code is the same for
+//! d = 1, 2, 3, compiled once for each.
+//!
+//! A step sweeps the pairs twice (`operators`): for the accelerations at
+//! the old velocities and for the density rates at the new ones. Both run
+//! over a Verlet list in cell order on a copy of the particles in that
+//! order (`Body`), which the step keeps with its other buffers in the
+//! state's `workspace`, so that a step allocates nothing.
 //!
 //! A step whose state is not finite, whose density leaves [ρ0/2, 2ρ0] (the
 //! weakly compressible assumption broken: the time step or the sound speed
@@ -19,9 +27,9 @@
 
 use super::eos::Eos;
 use super::kernel::{Dimension, Kernel};
-use super::neighbours::{Domain, Neighbours, VerletList, candidates_within};
-use super::operators::{Particles, Terms, pair_gradients, per_particle};
-use super::walls::{FluidField, WallState, Walls};
+use super::neighbours::{Domain, VerletList};
+use super::operators::{Body, Image, Sweep, Terms};
+use super::walls::{FluidField, Sample, WallState, Walls};
 use rayon::prelude::*;
 use thiserror::Error;
 
@@ -62,6 +70,9 @@ pub struct State {
     /// The neighbour list carried from step to step (rebuilt by `step` as
     /// the particles move; start from `VerletList::default()`).
     pub neighbour_list: VerletList,
+    /// The step's buffers, kept so that a step allocates nothing (start
+    /// from `Workspace::default()`).
+    pub workspace: Workspace,
 }
 
 /// The fluid's rates at a state, with the pressures they came from.
@@ -77,37 +88,69 @@ pub struct Evaluation {
     pub walls: Vec<WallState>,
 }
 
-/// The fluid and wall particles as the operators read them.
-struct Assembly<'a> {
-    mass: Vec<f64>,
-    density: Vec<f64>,
-    pressure_term: Vec<f64>,
-    inverse_density: Vec<f64>,
-    velocity: Vec<[f64; 3]>,
-    viscous_velocity: Vec<[f64; 3]>,
-    fluid: usize,
-    lists: &'a Neighbours,
-    pair_gradient: std::borrow::Cow<'a, [f64]>,
-    /// The fluid's pressures and the walls' states.
-    pressure: Vec<f64>,
-    walls: Vec<WallState>,
+/// A step's buffers, in the neighbour list's order, in the fluid's
+/// dimension.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum Workspace {
+    #[default]
+    Empty,
+    One(Buffers<1>),
+    Two(Buffers<2>),
+    Three(Buffers<3>),
 }
 
-impl Assembly<'_> {
-    fn particles(&self, fluid: &Fluid) -> Particles<'_> {
-        Particles {
-            mass: &self.mass,
-            density: &self.density,
-            pressure_term: &self.pressure_term,
-            inverse_density: &self.inverse_density,
-            velocity: &self.velocity,
-            viscous_velocity: &self.viscous_velocity,
-            fluid: self.fluid,
-            neighbours: self.lists,
-            pair_gradient: &self.pair_gradient,
-            smoothing_length: fluid.smoothing_length,
+/// What a step writes besides the state, by place in the neighbour list.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Buffers<const D: usize> {
+    bodies: Vec<Body<D>>,
+    /// The walls' mirrored velocities, by wall place.
+    mirrored: Vec<[f64; D]>,
+    /// p of each fluid place, and each wall place's state.
+    pressure: Vec<f64>,
+    walls: Vec<WallState>,
+    acceleration: Vec<[f64; D]>,
+    density_rate: Vec<f64>,
+    /// Each pair's kernel factors, by slot, from the momentum sweep to the
+    /// density sweep.
+    factors: Vec<[f64; 2]>,
+    momentum_chunks: Vec<Vec<[f64; D]>>,
+    density_chunks: Vec<Vec<f64>>,
+}
+
+/// The buffers of one dimension, taken out of a workspace and put back.
+trait InWorkspace: Sized + Default {
+    fn take(workspace: &mut Workspace) -> Self;
+    fn put(self, workspace: &mut Workspace);
+}
+
+macro_rules! in_workspace {
+    ($d:literal, $variant:ident) => {
+        impl InWorkspace for Buffers<$d> {
+            fn take(workspace: &mut Workspace) -> Self {
+                match std::mem::take(workspace) {
+                    Workspace::$variant(buffers) => buffers,
+                    _ => Self::default(),
+                }
+            }
+
+            fn put(self, workspace: &mut Workspace) {
+                *workspace = Workspace::$variant(self);
+            }
         }
-    }
+    };
+}
+
+in_workspace!(1, One);
+in_workspace!(2, Two);
+in_workspace!(3, Three);
+
+/// The first D components of a vector, and back.
+fn head<const D: usize>(v: &[f64; 3]) -> [f64; D] {
+    std::array::from_fn(|a| v[a])
+}
+
+fn padded<const D: usize>(v: &[f64; D]) -> [f64; 3] {
+    std::array::from_fn(|a| if a < D { v[a] } else { 0.0 })
 }
 
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -144,12 +187,10 @@ impl Fluid {
         self.eos.sound_speed(self.eos.reference_density())
     }
 
-    /// The largest stable time step for `state` [s].
-    pub fn time_step(&self, state: &State, accelerations: &[[f64; 3]]) -> f64 {
+    /// The largest stable time step for the fastest particle's `speed` and
+    /// the largest `acceleration` [s].
+    fn stable_step(&self, speed: f64, acceleration: f64) -> f64 {
         let h = self.smoothing_length;
-        let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        let speed = state.velocity.iter().map(norm).fold(0.0, f64::max);
-        let acceleration = accelerations.iter().map(norm).fold(0.0, f64::max);
         let nu = self.viscosity / self.eos.reference_density();
         let mut dt = 0.25 * h / (self.sound_speed() + speed);
         if nu > 0.0 {
@@ -161,21 +202,6 @@ impl Fluid {
         dt
     }
 
-    /// Fluid then wall positions, and the pairs `Particles::half_rates`
-    /// reads: each fluid pair once under its lower index, each fluid–wall
-    /// pair under both (the wall's states need its fluid), no wall–wall.
-    fn positions(state: &State) -> (Vec<[f64; 3]>, impl Fn(usize, usize) -> bool + Sync + use<>) {
-        let fluid = state.mass.len();
-        let mut position = state.position.clone();
-        position.extend_from_slice(&state.walls.position);
-        let wanted = move |i: usize, j: usize| match (i < fluid, j < fluid) {
-            (true, true) => i < j,
-            (true, false) | (false, true) => true,
-            (false, false) => false,
-        };
-        (position, wanted)
-    }
-
     /// The skin of the Verlet list: a tenth of the support. LAMMPS's runs
     /// of these cases were fastest with it among skins of 0.05 to 0.3
     /// (reference/lammps/README.md); ours rebuilds the list every few tens
@@ -184,107 +210,230 @@ impl Fluid {
         0.1 * Kernel::SUPPORT * self.smoothing_length
     }
 
-    /// Everything the operators read at `state` with neighbours `lists`:
-    /// the pressures, and the walls' states from the fluid around them.
-    fn assemble<'a>(
-        &self,
-        state: &State,
-        lists: &'a Neighbours,
-        pair_gradient: std::borrow::Cow<'a, [f64]>,
-    ) -> Assembly<'a> {
+    fn terms<const D: usize>(&self) -> Terms<D> {
+        Terms::new(
+            self.viscosity,
+            self.artificial_viscosity,
+            self.density_diffusion,
+            self.sound_speed(),
+            self.smoothing_length,
+            self.kernel.at(self.dimension, self.smoothing_length),
+            &self.domain,
+        )
+    }
+
+    /// Everything the sweeps read at `state`, by place in `list`: the
+    /// particles, the fluid's pressures, and the walls' states from the
+    /// fluid around them. Returns the fastest fluid particle's speed.
+    fn prepare<const D: usize>(&self, state: &State, list: &VerletList, b: &mut Buffers<D>) -> f64 {
         let fluid = state.mass.len();
+        let order = list.order();
         let floor = if self.free_surface {
             self.eos.pressure(self.eos.reference_density(), 0.0)
         } else {
             f64::NEG_INFINITY
         };
-        let pressure: Vec<f64> = state
-            .density
-            .iter()
-            .map(|&r| self.eos.pressure(r, 0.0).max(floor))
-            .collect();
+        b.bodies.resize(order.len(), Body::default());
+        b.pressure.resize(fluid, 0.0);
+        let (fluid_bodies, wall_bodies) = b.bodies.split_at_mut(fluid);
+        let speed = fluid_bodies
+            .par_iter_mut()
+            .zip(&mut b.pressure)
+            .zip(&order[..fluid])
+            .with_min_len(PARALLEL_MIN)
+            .map(|((body, p), &i)| {
+                let density = state.density[i];
+                *p = self.eos.pressure(density, 0.0).max(floor);
+                let inverse_density = 1.0 / density;
+                *body = Body {
+                    position: head(&state.position[i]),
+                    velocity: head(&state.velocity[i]),
+                    density,
+                    inverse_density,
+                    pressure_term: *p * inverse_density * inverse_density,
+                    mass: state.mass[i],
+                };
+                body.velocity.iter().map(|c| c * c).sum::<f64>().sqrt()
+            })
+            .reduce(|| 0.0, f64::max);
         let field = FluidField {
-            pressure: &pressure,
-            density: &state.density,
-            velocity: &state.velocity,
             eos: &self.eos,
-            kernel: self.kernel,
-            dimension: self.dimension,
-            smoothing_length: self.smoothing_length,
+            kernel: self.kernel.at(self.dimension, self.smoothing_length),
             body_force: self.body_force,
         };
-        let walls: Vec<WallState> = (0..state.walls.len())
-            .into_par_iter()
-            .map(|w| field.wall_state(state.walls.velocity[w], lists.of(fluid + w)))
-            .collect();
-        let chain = |own: &[f64], wall: fn(&WallState) -> f64| -> Vec<f64> {
-            own.iter().copied().chain(walls.iter().map(wall)).collect()
-        };
-        let mut velocity = state.velocity.clone();
-        velocity.extend_from_slice(&state.walls.velocity);
-        let mut viscous_velocity = state.velocity.clone();
-        viscous_velocity.extend(walls.iter().map(|w| w.viscous_velocity));
-        let density = chain(&state.density, |w| w.density);
-        let all_pressure = chain(&pressure, |w| w.pressure);
-        let (pressure_term, inverse_density) = per_particle(&all_pressure, &density);
-        Assembly {
-            pressure_term,
-            inverse_density,
-            mass: state
-                .mass
-                .iter()
-                .chain(&state.walls.mass)
-                .copied()
-                .collect(),
-            density,
-            velocity,
-            viscous_velocity,
-            fluid,
-            pair_gradient,
-            lists,
-            pressure,
-            walls,
+        let (fluid_bodies, pressure, walls) = (&*fluid_bodies, &b.pressure, &state.walls);
+        let image = Image::<D>::of(&self.domain);
+        b.walls.resize(wall_bodies.len(), WallState::default());
+        b.mirrored.resize(wall_bodies.len(), [0.0; D]);
+        wall_bodies
+            .par_iter_mut()
+            .zip(&mut b.walls)
+            .zip(&mut b.mirrored)
+            .enumerate()
+            .with_min_len(PARALLEL_MIN)
+            .for_each(|(w, ((body, wall), mirrored))| {
+                let i = order[fluid + w] - fluid;
+                let (position, velocity) = (head(&walls.position[i]), head(&walls.velocity[i]));
+                let samples = list.partners()[list.fluid_slots(fluid + w)]
+                    .iter()
+                    .map(|&f| {
+                        let f = f as usize;
+                        let other = &fluid_bodies[f];
+                        let separation = image.separation(&position, &other.position);
+                        let distance = separation.iter().map(|c| c * c).sum::<f64>().sqrt();
+                        Sample {
+                            pressure: pressure[f],
+                            density: other.density,
+                            velocity: other.velocity,
+                            separation,
+                            distance,
+                        }
+                    });
+                *wall = field.wall_state(velocity, samples);
+                let inverse_density = 1.0 / wall.density;
+                *body = Body {
+                    position,
+                    velocity,
+                    density: wall.density,
+                    inverse_density,
+                    pressure_term: wall.pressure * inverse_density * inverse_density,
+                    mass: walls.mass[i],
+                };
+                *mirrored = head(&wall.viscous_velocity);
+            });
+        speed
+    }
+
+    fn sweep<'a, const D: usize>(
+        list: &'a VerletList,
+        terms: &'a Terms<D>,
+        b: &'a Buffers<D>,
+    ) -> Sweep<'a, D> {
+        Sweep {
+            bodies: &b.bodies,
+            mirrored: &b.mirrored,
+            list,
+            terms,
+            lanes: true,
         }
     }
 
-    fn terms(&self) -> Terms {
-        Terms {
-            viscosity: self.viscosity,
-            artificial_viscosity: self.artificial_viscosity,
-            density_diffusion: self.density_diffusion,
-            sound_speed: self.sound_speed(),
-        }
+    /// dv/dt of every fluid place, body force included, into
+    /// `b.acceleration`, leaving the pairs' factors for `density_rates`;
+    /// returns the largest |dv/dt|.
+    fn accelerations<const D: usize>(
+        &self,
+        list: &VerletList,
+        terms: &Terms<D>,
+        b: &mut Buffers<D>,
+    ) -> f64 {
+        let (mut factors, mut chunks, mut acceleration) = (
+            std::mem::take(&mut b.factors),
+            std::mem::take(&mut b.momentum_chunks),
+            std::mem::take(&mut b.acceleration),
+        );
+        let largest = Self::sweep(list, terms, b).momentum(
+            head(&self.body_force),
+            &mut factors,
+            &mut chunks,
+            &mut acceleration,
+        );
+        (b.factors, b.momentum_chunks, b.acceleration) = (factors, chunks, acceleration);
+        largest
     }
 
-    /// dv/dt of every fluid particle, body force included.
-    fn accelerations(&self, a: &Assembly<'_>) -> Vec<[f64; 3]> {
-        let (mut acceleration, _) = a.particles(self).half_rates(&self.terms(), true);
-        for acc in &mut acceleration {
-            for (c, g) in acc.iter_mut().zip(self.body_force) {
-                *c += g;
-            }
-        }
-        acceleration
-    }
-
-    /// dρ/dt of every fluid particle.
-    fn density_rates(&self, a: &Assembly<'_>) -> Vec<f64> {
-        a.particles(self).half_rates(&self.terms(), false).1
+    /// dρ/dt of every fluid place into `b.density_rate`, at the bodies'
+    /// velocities.
+    fn density_rates<const D: usize>(
+        &self,
+        list: &VerletList,
+        terms: &Terms<D>,
+        b: &mut Buffers<D>,
+    ) {
+        let (mut chunks, mut rate) = (
+            std::mem::take(&mut b.density_chunks),
+            std::mem::take(&mut b.density_rate),
+        );
+        Self::sweep(list, terms, b).density(&b.factors, &mut chunks, &mut rate);
+        (b.density_chunks, b.density_rate) = (chunks, rate);
     }
 
     /// The accelerations and density rates at `state`, with the pressures
-    /// they came from.
+    /// they came from, in the state's order.
     pub fn evaluate(&self, state: &State) -> Evaluation {
-        let (position, wanted) = Self::positions(state);
-        let support = Kernel::SUPPORT * self.smoothing_length;
-        let lists = candidates_within(&position, &self.domain, support, &wanted);
-        let gradient = pair_gradients(&lists, self.kernel, self.dimension, self.smoothing_length);
-        let a = self.assemble(state, &lists, gradient.into());
-        Evaluation {
-            acceleration: self.accelerations(&a),
-            density_rate: self.density_rates(&a),
-            pressure: a.pressure,
-            walls: a.walls,
+        match self.dimension {
+            Dimension::One => self.evaluate_in::<1>(state),
+            Dimension::Two => self.evaluate_in::<2>(state),
+            Dimension::Three => self.evaluate_in::<3>(state),
+        }
+    }
+
+    fn evaluate_in<const D: usize>(&self, state: &State) -> Evaluation {
+        let mut list = VerletList::new(Kernel::SUPPORT * self.smoothing_length, 0.0);
+        list.refresh(&state.position, &state.walls.position, &self.domain);
+        let mut b = Buffers::<D>::default();
+        let terms = self.terms::<D>();
+        self.prepare(state, &list, &mut b);
+        self.accelerations(&list, &terms, &mut b);
+        self.density_rates(&list, &terms, &mut b);
+        let fluid = state.mass.len();
+        let mut e = Evaluation {
+            acceleration: vec![[0.0; 3]; fluid],
+            density_rate: vec![0.0; fluid],
+            pressure: vec![0.0; fluid],
+            walls: vec![WallState::default(); state.walls.len()],
+        };
+        for (k, &i) in list.order().iter().enumerate() {
+            if k < fluid {
+                e.acceleration[i] = padded(&b.acceleration[k]);
+                e.density_rate[i] = b.density_rate[k];
+                e.pressure[i] = b.pressure[k];
+            } else {
+                e.walls[i - fluid] = b.walls[k - fluid];
+            }
+        }
+        e
+    }
+
+    /// What broke particle `particle` at step `step`, if anything: a state
+    /// not finite, a density outside [ρ0/2, 2ρ0], or a position out of the
+    /// domain across a bounded axis.
+    fn broken(
+        &self,
+        step: usize,
+        particle: usize,
+        x: &[f64; 3],
+        v: &[f64; 3],
+        rho: f64,
+    ) -> Option<SphError> {
+        let fail = |what| SphError::NonFinite {
+            step,
+            particle,
+            what,
+            position: *x,
+        };
+        let (o, l) = (self.domain.origin, self.domain.lengths);
+        if !v.iter().all(|c| c.is_finite()) {
+            Some(fail("velocity"))
+        } else if !x.iter().all(|c| c.is_finite()) {
+            Some(fail("position"))
+        } else if !rho.is_finite() {
+            Some(fail("density"))
+        } else if !(0.5..=2.0).contains(&(rho / self.eos.reference_density())) {
+            Some(SphError::Density {
+                step,
+                particle,
+                density: rho,
+            })
+        } else {
+            (0..3)
+                .find(|&a| !self.domain.periodic[a] && !(o[a]..=o[a] + l[a]).contains(&x[a]))
+                .map(|axis| SphError::Lost {
+                    step,
+                    particle,
+                    axis,
+                    position: *x,
+                })
         }
     }
 
@@ -301,88 +450,103 @@ impl Fluid {
     /// Advances `state` by one step of at most `max_dt`; returns the step
     /// taken [s]. `step` numbers it in errors.
     pub fn step(&self, step: usize, state: &mut State, max_dt: f64) -> Result<f64, SphError> {
-        let (position, wanted) = Self::positions(state);
+        // One hand-over to the thread pool per step: the step's parallel
+        // loops then start from inside it.
+        rayon::scope(|_| match self.dimension {
+            Dimension::One => self.step_in::<1>(step, state, max_dt),
+            Dimension::Two => self.step_in::<2>(step, state, max_dt),
+            Dimension::Three => self.step_in::<3>(step, state, max_dt),
+        })
+    }
+
+    fn step_in<const D: usize>(
+        &self,
+        step: usize,
+        state: &mut State,
+        max_dt: f64,
+    ) -> Result<f64, SphError>
+    where
+        Buffers<D>: InWorkspace,
+    {
         let support = Kernel::SUPPORT * self.smoothing_length;
         if state.neighbour_list.radius() != support {
             state.neighbour_list = VerletList::new(support, self.skin());
         }
-        let kernel = self.kernel.at(self.dimension, self.smoothing_length);
         state
             .neighbour_list
-            .refresh(&position, &self.domain, &wanted, &|r| {
-                kernel.gradient(r) / r
-            });
+            .refresh(&state.position, &state.walls.position, &self.domain);
+        let mut b = Buffers::<D>::take(&mut state.workspace);
         let list = &state.neighbour_list;
-        let mut assembly = self.assemble(
-            state,
-            list.neighbours(),
-            std::borrow::Cow::Borrowed(list.factors()),
-        );
-        let acceleration = self.accelerations(&assembly);
-        let dt = self.time_step(state, &acceleration).min(max_dt);
-        for (i, acc) in acceleration.iter().enumerate() {
-            for (v, a) in state.velocity[i].iter_mut().zip(acc) {
-                *v += dt * a;
-            }
-            assembly.velocity[i] = state.velocity[i];
-        }
+        let terms = self.terms::<D>();
+        let speed = self.prepare(state, list, &mut b);
+        let acceleration = self.accelerations(list, &terms, &mut b);
+        let dt = self.stable_step(speed, acceleration).min(max_dt);
+        b.bodies[..list.fluid()]
+            .par_iter_mut()
+            .zip(&b.acceleration)
+            .with_min_len(PARALLEL_MIN)
+            .for_each(|(body, acc)| {
+                for (v, a) in body.velocity.iter_mut().zip(acc) {
+                    *v += dt * a;
+                }
+            });
         // The density at the new velocities: continuity then pairs with the
         // momentum equation as position does, and the step stays symplectic
         // for the acoustic waves (explicit Euler on (ρ, v) would amplify them
         // by 1 + (c k Δt)²/2 each step).
-        let density_rate = self.density_rates(&assembly);
-        let rho0 = self.eos.reference_density();
-        for (i, rate) in density_rate.iter().enumerate() {
-            for a in 0..3 {
-                state.position[i][a] += dt * state.velocity[i][a];
-            }
-            self.wrap(&mut state.position[i]);
-            state.density[i] += dt * rate;
-            let fail = |what| SphError::NonFinite {
-                step,
-                particle: i,
-                what,
-                position: state.position[i],
-            };
-            if !state.velocity[i].iter().all(|v| v.is_finite()) {
-                return Err(fail("velocity"));
-            }
-            if !state.position[i].iter().all(|v| v.is_finite()) {
-                return Err(fail("position"));
-            }
-            if !state.density[i].is_finite() {
-                return Err(fail("density"));
-            }
-            if !(0.5..=2.0).contains(&(state.density[i] / rho0)) {
-                return Err(SphError::Density {
+        self.density_rates(list, &terms, &mut b);
+        let place = &list.places()[..state.mass.len()];
+        // Each particle's update, and whether it broke.
+        let broken = state
+            .position
+            .par_iter_mut()
+            .zip(&mut state.velocity)
+            .zip(&mut state.density)
+            .zip(place)
+            .with_min_len(PARALLEL_MIN)
+            .map(|(((x, v), rho), &k)| {
+                *v = padded(&b.bodies[k].velocity);
+                for a in 0..3 {
+                    x[a] += dt * v[a];
+                }
+                self.wrap(x);
+                *rho += dt * b.density_rate[k];
+                self.broken(step, 0, x, v, *rho).is_some()
+            })
+            .reduce(|| false, |a, b| a || b);
+        Buffers::put(b, &mut state.workspace);
+        if broken {
+            let first = (0..state.mass.len()).find_map(|i| {
+                self.broken(
                     step,
-                    particle: i,
-                    density: state.density[i],
-                });
-            }
-            let (o, l) = (self.domain.origin, self.domain.lengths);
-            let x = state.position[i];
-            if let Some(axis) =
-                (0..3).find(|&a| !self.domain.periodic[a] && !(o[a]..=o[a] + l[a]).contains(&x[a]))
-            {
-                return Err(SphError::Lost {
-                    step,
-                    particle: i,
-                    axis,
-                    position: x,
-                });
-            }
+                    i,
+                    &state.position[i],
+                    &state.velocity[i],
+                    state.density[i],
+                )
+            });
+            return Err(first.expect("a broken particle"));
         }
-        for w in 0..state.walls.len() {
-            for a in 0..3 {
-                state.walls.position[w][a] += dt * state.walls.velocity[w][a];
-            }
-            self.wrap(&mut state.walls.position[w]);
-        }
+        let walls = &mut state.walls;
+        walls
+            .position
+            .par_iter_mut()
+            .zip(&walls.velocity)
+            .with_min_len(PARALLEL_MIN)
+            .for_each(|(x, v)| {
+                for a in 0..3 {
+                    x[a] += dt * v[a];
+                }
+                self.wrap(x);
+            });
         state.time += dt;
         Ok(dt)
     }
 }
+
+/// The fewest particles a parallel loop hands one thread: below a few
+/// thousand, handing work to another thread costs more than it saves.
+const PARALLEL_MIN: usize = 1024;
 
 #[cfg(test)]
 mod tests {
@@ -445,6 +609,7 @@ mod tests {
             position,
             walls: Walls::default(),
             neighbour_list: Default::default(),
+            workspace: Default::default(),
         };
         let energy = |s: &State| -> f64 {
             s.velocity
@@ -516,7 +681,7 @@ mod tests {
             domain: Domain {
                 origin: [0.0; 3],
                 lengths: [1.0, 1.0, 1.0],
-                periodic: [true, true, false],
+                periodic: [true, false, false],
             },
             body_force: [0.0; 3],
         };
@@ -529,6 +694,7 @@ mod tests {
             mass: vec![10.0; 3],
             walls: Walls::default(),
             neighbour_list: Default::default(),
+            workspace: Default::default(),
         };
         let mut nan = state.clone();
         nan.velocity[1][0] = f64::NAN;
@@ -560,17 +726,19 @@ mod tests {
             "{error}"
         );
         assert!(error.to_string().contains("weakly compressible"));
-        // Leaving the domain across its one bounded axis, z ∈ [0, 1] m.
+        // Leaving the domain across its bounded axis in the plane,
+        // y ∈ [0, 1] m: 3.2e-4 s at 100 m/s carries it 3 cm below.
         let mut escaping = state;
-        escaping.velocity[0][2] = -1.0;
+        escaping.position[1][1] = 1e-3;
+        escaping.velocity[1][1] = -100.0;
         let error = fluid.step(9, &mut escaping, 1e-3).unwrap_err();
         assert!(
             matches!(
                 error,
                 SphError::Lost {
                     step: 9,
-                    particle: 0,
-                    axis: 2,
+                    particle: 1,
+                    axis: 1,
                     ..
                 }
             ),

@@ -254,6 +254,7 @@ pub fn fluid_state(
         position,
         walls,
         neighbour_list: Default::default(),
+        workspace: Default::default(),
     }
 }
 

@@ -199,6 +199,7 @@ impl Setup {
             position,
             walls: Walls::default(),
             neighbour_list: Default::default(),
+            workspace: Default::default(),
         };
         let domain = Domain {
             origin: [0.0, 0.0, -1.0],

@@ -1,0 +1,367 @@
+//! The sweeps of `operators` in the plane, four pairs at a time in AVX2
+//! vectors: a step spends most of its time here. The code is compiled
+//! with AVX-512's 32 vector registers as well (AVX-512F and VL), which
+//! keep the sixteen-odd live vectors of a pair term out of memory; a
+//! processor without them takes the pair-by-pair sweep.
+//!
+//! A place's partners are taken four by four: their bodies (eight
+//! numbers each, `Body<2>`) come in as two vectors apiece and are
+//! transposed into one vector per field; the pair terms are
+//! `Terms::momentum_pair`'s and `continuity_pair`'s arithmetic, operation
+//! for operation, so that every lane is the number the pair-by-pair sweep
+//! gives; the sums then go in pair by pair, in the same order. The last
+//! one to three partners of a place go pair by pair. The sweeps are the
+//! same numbers bit for bit with or without these lanes (tested in
+//! `operators`).
+//!
+//! Each entry point returns false, having done nothing, where it does not
+//! apply: not in the plane, or a processor without those features.
+
+use super::neighbours::Chunk;
+use super::operators::{Body, Sweep};
+
+/// The momentum terms of chunk `c` (`Sweep::momentum`), if it applies.
+pub fn momentum<const D: usize>(
+    sweep: &Sweep<'_, D>,
+    c: &Chunk,
+    acc: &mut [[f64; D]],
+    factors: &mut [[f64; 2]],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(plane) = avx2::Plane::of(sweep) {
+        let acc = plane_slice_mut(acc);
+        // SAFETY: `Plane::of` found the features.
+        unsafe { plane.momentum(c, acc, factors) };
+        return true;
+    }
+    let _ = (sweep, c, acc, factors);
+    false
+}
+
+/// The density terms of chunk `c` (`Sweep::density`), if it applies.
+pub fn density<const D: usize>(
+    sweep: &Sweep<'_, D>,
+    c: &Chunk,
+    acc: &mut [f64],
+    factors: &[[f64; 2]],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(plane) = avx2::Plane::of(sweep) {
+        // SAFETY: `Plane::of` found the features.
+        unsafe { plane.density(c, acc, factors) };
+        return true;
+    }
+    let _ = (sweep, c, acc, factors);
+    false
+}
+
+/// `[[f64; D]]` as `[[f64; 2]]`, for D = 2 (checked).
+fn plane_slice_mut<const D: usize>(a: &mut [[f64; D]]) -> &mut [[f64; 2]] {
+    assert_eq!(D, 2);
+    // SAFETY: D = 2, so the types are the same.
+    unsafe { &mut *(a as *mut [[f64; D]] as *mut [[f64; 2]]) }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::*;
+    use crate::sph::operators::Terms;
+    use std::arch::x86_64::*;
+
+    /// A sweep in the plane on a processor with AVX2 and AVX-512F/VL.
+    pub struct Plane<'a> {
+        bodies: &'a [Body<2>],
+        mirrored: &'a [[f64; 2]],
+        list: &'a crate::sph::neighbours::VerletList,
+        terms: &'a Terms<2>,
+    }
+
+    impl<'a> Plane<'a> {
+        pub fn of<const D: usize>(sweep: &Sweep<'a, D>) -> Option<Self> {
+            use std::arch::is_x86_feature_detected as has;
+            if D != 2 || !(has!("avx2") && has!("avx512f") && has!("avx512vl")) {
+                return None;
+            }
+            // SAFETY: D = 2, so each pair of types is the same.
+            unsafe {
+                Some(Plane {
+                    bodies: &*(sweep.bodies as *const [Body<D>] as *const [Body<2>]),
+                    mirrored: &*(sweep.mirrored as *const [[f64; D]] as *const [[f64; 2]]),
+                    list: sweep.list,
+                    terms: &*(sweep.terms as *const Terms<D> as *const Terms<2>),
+                })
+            }
+        }
+    }
+
+    /// Four bodies, one vector per field.
+    struct Four {
+        x: [__m256d; 2],
+        v: [__m256d; 2],
+        density: __m256d,
+        inverse_density: __m256d,
+        pressure_term: __m256d,
+        mass: __m256d,
+    }
+
+    /// The rows of a 4 × 4 block as its columns.
+    #[inline]
+    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
+        [
+            _mm256_permute2f128_pd(t0, t2, 0x20),
+            _mm256_permute2f128_pd(t1, t3, 0x20),
+            _mm256_permute2f128_pd(t0, t2, 0x31),
+            _mm256_permute2f128_pd(t1, t3, 0x31),
+        ]
+    }
+
+    /// The bodies of places `j`.
+    #[inline]
+    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    fn load(bodies: &[Body<2>], j: [usize; 4]) -> Four {
+        let rows = j.map(|j| {
+            let b: *const f64 = (&bodies[j] as *const Body<2>).cast();
+            // SAFETY: `Body<2>` is eight f64 in a row (`repr(C)`).
+            unsafe { (_mm256_loadu_pd(b), _mm256_loadu_pd(b.add(4))) }
+        });
+        let [x0, x1, v0, v1] = transpose(rows.map(|r| r.0));
+        let [density, inverse_density, pressure_term, mass] = transpose(rows.map(|r| r.1));
+        Four {
+            x: [x0, x1],
+            v: [v0, v1],
+            density,
+            inverse_density,
+            pressure_term,
+            mass,
+        }
+    }
+
+    /// The lanes of a vector.
+    #[inline]
+    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    fn lanes(v: __m256d) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        // SAFETY: four f64 into four f64.
+        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), v) };
+        out
+    }
+
+    impl Plane<'_> {
+        /// x_i − x_j on four lanes, minimum image as `Image::wrap`.
+        #[inline]
+        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        fn separation(&self, i: &Body<2>, j: &Four) -> [__m256d; 2] {
+            let image = &self.terms.image;
+            std::array::from_fn(|a| {
+                let d = _mm256_sub_pd(_mm256_set1_pd(i.position[a]), j.x[a]);
+                let length = _mm256_set1_pd(image.length[a]);
+                let below = _mm256_cmp_pd(d, _mm256_set1_pd(-image.half[a]), _CMP_LT_OQ);
+                let above = _mm256_cmp_pd(d, _mm256_set1_pd(image.half[a]), _CMP_GT_OQ);
+                _mm256_sub_pd(
+                    _mm256_add_pd(d, _mm256_and_pd(below, length)),
+                    _mm256_and_pd(above, length),
+                )
+            })
+        }
+
+        /// `Terms::momentum_pair` on four partners whose laminar velocity
+        /// is `viscous`: the forces by axis and the factors.
+        #[inline]
+        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        fn momentum_four(
+            &self,
+            i: &Body<2>,
+            j: &Four,
+            viscous: [__m256d; 2],
+        ) -> ([[f64; 4]; 2], [[f64; 4]; 2]) {
+            let t = self.terms;
+            let splat = _mm256_set1_pd;
+            let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
+            let s = self.separation(i, j);
+            let dv = [
+                sub(splat(i.velocity[0]), j.v[0]),
+                sub(splat(i.velocity[1]), j.v[1]),
+            ];
+            let r2 = add(mul(s[0], s[0]), mul(s[1], s[1]));
+            let approach = add(mul(dv[0], s[0]), mul(dv[1], s[1]));
+            let r = _mm256_sqrt_pd(r2);
+            let sum = add(splat(i.density), j.density);
+            let soft = add(r2, splat(t.softening));
+            let inverse = _mm256_div_pd(splat(1.0), mul(mul(r, soft), sum));
+            let f = t.kernel.factors4(r, mul(mul(inverse, soft), sum));
+            let inverse_soft = mul(mul(inverse, r), sum);
+            let shrunk = mul(mul(f, r2), inverse_soft);
+            let approach = _mm256_min_pd(approach, _mm256_setzero_pd());
+            let pressure = _mm256_xor_pd(add(splat(i.pressure_term), j.pressure_term), splat(-0.0));
+            let bulk = mul(
+                mul(mul(mul(splat(t.bulk), approach), inverse_soft), splat(2.0)),
+                mul(mul(inverse, r), soft),
+            );
+            let scalar = add(pressure, bulk);
+            let laminar = mul(
+                mul(
+                    splat(2.0 * t.viscosity * i.inverse_density),
+                    j.inverse_density,
+                ),
+                shrunk,
+            );
+            let pull = mul(scalar, f);
+            let force = std::array::from_fn(|a| {
+                lanes(add(
+                    mul(pull, s[a]),
+                    mul(laminar, sub(splat(i.velocity[a]), viscous[a])),
+                ))
+            });
+            (force, [lanes(f), lanes(shrunk)])
+        }
+
+        /// `Sweep::momentum_chunk`, four partners at a time.
+        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        pub fn momentum(&self, c: &Chunk, acc: &mut [[f64; 2]], factors: &mut [[f64; 2]]) {
+            let (list, bodies, terms) = (self.list, self.bodies, self.terms);
+            let (start, base, fluid) = (
+                c.owners.start,
+                list.slots(c.owners.clone()).start,
+                list.fluid(),
+            );
+            for i in c.owners.clone() {
+                let bi = &bodies[i];
+                let mut own = [0.0; 2];
+                let slots = list.fluid_slots(i);
+                let mut slot = slots.start;
+                while slot + 4 <= slots.end {
+                    let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
+                    let four = load(bodies, j);
+                    let (force, f) = self.momentum_four(bi, &four, four.v);
+                    let masses = lanes(four.mass);
+                    for l in 0..4 {
+                        let mass = masses[l];
+                        let into_j = &mut acc[j[l] - start];
+                        for a in 0..2 {
+                            own[a] += mass * force[a][l];
+                            into_j[a] -= bi.mass * force[a][l];
+                        }
+                        factors[slot + l - base] = [f[0][l], f[1][l]];
+                    }
+                    slot += 4;
+                }
+                for slot in slot..slots.end {
+                    let j = list.partners()[slot] as usize;
+                    let bj = &bodies[j];
+                    let (force, f) = terms.momentum_pair(bi, bj, &bj.velocity);
+                    let into_j = &mut acc[j - start];
+                    for a in 0..2 {
+                        own[a] += bj.mass * force[a];
+                        into_j[a] -= bi.mass * force[a];
+                    }
+                    factors[slot - base] = f;
+                }
+                let slots = list.wall_slots(i);
+                let mut slot = slots.start;
+                while slot + 4 <= slots.end {
+                    let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
+                    let four = load(bodies, j);
+                    let viscous = std::array::from_fn(|a| {
+                        _mm256_setr_pd(
+                            self.mirrored[j[0] - fluid][a],
+                            self.mirrored[j[1] - fluid][a],
+                            self.mirrored[j[2] - fluid][a],
+                            self.mirrored[j[3] - fluid][a],
+                        )
+                    });
+                    let (force, f) = self.momentum_four(bi, &four, viscous);
+                    let masses = lanes(four.mass);
+                    for l in 0..4 {
+                        let mass = masses[l];
+                        for a in 0..2 {
+                            own[a] += mass * force[a][l];
+                        }
+                        factors[slot + l - base] = [f[0][l], f[1][l]];
+                    }
+                    slot += 4;
+                }
+                for slot in slot..slots.end {
+                    let j = list.partners()[slot] as usize;
+                    let bj = &bodies[j];
+                    let (force, f) = terms.momentum_pair(bi, bj, &self.mirrored[j - fluid]);
+                    for a in 0..2 {
+                        own[a] += bj.mass * force[a];
+                    }
+                    factors[slot - base] = f;
+                }
+                for a in 0..2 {
+                    acc[i - start][a] += own[a];
+                }
+            }
+        }
+
+        /// `Terms::continuity_pair` on four partners with their factors.
+        #[inline]
+        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        fn continuity_four(&self, i: &Body<2>, j: &Four, f: [[f64; 2]; 4]) -> [f64; 4] {
+            let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
+            let s = self.separation(i, j);
+            let dot = add(
+                mul(sub(_mm256_set1_pd(i.velocity[0]), j.v[0]), s[0]),
+                mul(sub(_mm256_set1_pd(i.velocity[1]), j.v[1]), s[1]),
+            );
+            let factor = _mm256_setr_pd(f[0][0], f[1][0], f[2][0], f[3][0]);
+            lanes(mul(factor, dot))
+        }
+
+        /// `Sweep::density_chunk`, four partners at a time.
+        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        pub fn density(&self, c: &Chunk, acc: &mut [f64], factors: &[[f64; 2]]) {
+            let (list, bodies, terms) = (self.list, self.bodies, self.terms);
+            let (start, base) = (c.owners.start, list.slots(c.owners.clone()).start);
+            for i in c.owners.clone() {
+                let bi = &bodies[i];
+                let mut own = 0.0;
+                let slots = list.fluid_slots(i);
+                let mut slot = slots.start;
+                while slot + 4 <= slots.end {
+                    let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
+                    let f: [[f64; 2]; 4] = std::array::from_fn(|l| factors[slot + l - base]);
+                    let continuity = self.continuity_four(bi, &load(bodies, j), f);
+                    for l in 0..4 {
+                        let bj = &bodies[j[l]];
+                        let (to_i, to_j) = terms.diffusion_pair(bi, bj, f[l]);
+                        own += bj.mass * (continuity[l] + to_i);
+                        acc[j[l] - start] += bi.mass * (continuity[l] + to_j);
+                    }
+                    slot += 4;
+                }
+                for slot in slot..slots.end {
+                    let j = list.partners()[slot] as usize;
+                    let bj = &bodies[j];
+                    let f = factors[slot - base];
+                    let continuity = terms.continuity_pair(bi, bj, f);
+                    let (to_i, to_j) = terms.diffusion_pair(bi, bj, f);
+                    own += bj.mass * (continuity + to_i);
+                    acc[j - start] += bi.mass * (continuity + to_j);
+                }
+                let slots = list.wall_slots(i);
+                let mut slot = slots.start;
+                while slot + 4 <= slots.end {
+                    let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
+                    let f: [[f64; 2]; 4] = std::array::from_fn(|l| factors[slot + l - base]);
+                    let continuity = self.continuity_four(bi, &load(bodies, j), f);
+                    for l in 0..4 {
+                        own += bodies[j[l]].mass * continuity[l];
+                    }
+                    slot += 4;
+                }
+                for slot in slot..slots.end {
+                    let bj = &bodies[list.partners()[slot] as usize];
+                    own += bj.mass * terms.continuity_pair(bi, bj, factors[slot - base]);
+                }
+                acc[i - start] += own;
+            }
+        }
+    }
+}
