@@ -300,18 +300,34 @@ mod avx2 {
             }
         }
 
-        /// `Terms::continuity_pair` on four partners with their factors.
+        /// `Terms::continuity_pair` on four partners with their factors
+        /// (four [f, shrunk] pairs from `factors`), and the factors.
         #[inline]
         #[target_feature(enable = "avx2,avx512f,avx512vl")]
-        fn continuity_four(&self, i: &Body<2>, j: &Four, f: [[f64; 2]; 4]) -> [f64; 4] {
+        fn continuity_four(
+            &self,
+            i: &Body<2>,
+            j: &Four,
+            factors: &[[f64; 2]],
+        ) -> (__m256d, __m256d) {
             let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
             let s = self.separation(i, j);
             let dot = add(
                 mul(sub(_mm256_set1_pd(i.velocity[0]), j.v[0]), s[0]),
                 mul(sub(_mm256_set1_pd(i.velocity[1]), j.v[1]), s[1]),
             );
-            let factor = _mm256_setr_pd(f[0][0], f[1][0], f[2][0], f[3][0]);
-            lanes(mul(factor, dot))
+            let pairs: &[f64] = factors[..4].as_flattened();
+            // SAFETY: eight f64 from a slice of eight.
+            let (a, b) = unsafe {
+                (
+                    _mm256_loadu_pd(pairs.as_ptr()),
+                    _mm256_loadu_pd(pairs.as_ptr().add(4)),
+                )
+            };
+            // [f0 f2 f1 f3] and [s0 s2 s1 s3], put in order.
+            let f = _mm256_permute4x64_pd(_mm256_unpacklo_pd(a, b), 0b11_01_10_00);
+            let shrunk = _mm256_permute4x64_pd(_mm256_unpackhi_pd(a, b), 0b11_01_10_00);
+            (mul(f, dot), shrunk)
         }
 
         /// `Sweep::density_chunk`, four partners at a time.
@@ -324,15 +340,29 @@ mod avx2 {
                 let mut own = 0.0;
                 let slots = list.fluid_slots(i);
                 let mut slot = slots.start;
+                let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
+                let splat = _mm256_set1_pd;
                 while slot + 4 <= slots.end {
                     let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
-                    let f: [[f64; 2]; 4] = std::array::from_fn(|l| factors[slot + l - base]);
-                    let continuity = self.continuity_four(bi, &load(bodies, j), f);
+                    let four = load(bodies, j);
+                    let (continuity, shrunk) =
+                        self.continuity_four(bi, &four, &factors[slot - base..]);
+                    // `Terms::diffusion_pair` on the four.
+                    let laplacian = mul(splat(terms.diffusion), shrunk);
+                    let one = splat(1.0);
+                    let to_i = mul(
+                        sub(mul(splat(bi.density), four.inverse_density), one),
+                        laplacian,
+                    );
+                    let to_j = mul(
+                        sub(mul(four.density, splat(bi.inverse_density)), one),
+                        laplacian,
+                    );
+                    let into_i = lanes(mul(four.mass, add(continuity, to_i)));
+                    let into_j = lanes(mul(splat(bi.mass), add(continuity, to_j)));
                     for l in 0..4 {
-                        let bj = &bodies[j[l]];
-                        let (to_i, to_j) = terms.diffusion_pair(bi, bj, f[l]);
-                        own += bj.mass * (continuity[l] + to_i);
-                        acc[j[l] - start] += bi.mass * (continuity[l] + to_j);
+                        own += into_i[l];
+                        acc[j[l] - start] += into_j[l];
                     }
                     slot += 4;
                 }
@@ -349,10 +379,10 @@ mod avx2 {
                 let mut slot = slots.start;
                 while slot + 4 <= slots.end {
                     let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
-                    let f: [[f64; 2]; 4] = std::array::from_fn(|l| factors[slot + l - base]);
-                    let continuity = self.continuity_four(bi, &load(bodies, j), f);
-                    for l in 0..4 {
-                        own += bodies[j[l]].mass * continuity[l];
+                    let four = load(bodies, j);
+                    let (continuity, _) = self.continuity_four(bi, &four, &factors[slot - base..]);
+                    for into_i in lanes(mul(four.mass, continuity)) {
+                        own += into_i;
                     }
                     slot += 4;
                 }
