@@ -70,6 +70,7 @@ mod avx2 {
 
     /// A sweep in the plane on a processor with AVX2 and AVX-512F/VL.
     pub struct Plane<'a> {
+        sweep: Sweep<'a, 2>,
         bodies: &'a [Body<2>],
         mirrored: &'a [[f64; 2]],
         list: &'a crate::sph::neighbours::VerletList,
@@ -83,14 +84,26 @@ mod avx2 {
                 return None;
             }
             // SAFETY: D = 2, so each pair of types is the same.
-            unsafe {
-                Some(Plane {
-                    bodies: &*(sweep.bodies as *const [Body<D>] as *const [Body<2>]),
-                    mirrored: &*(sweep.mirrored as *const [[f64; D]] as *const [[f64; 2]]),
+            let (bodies, mirrored, terms) = unsafe {
+                (
+                    &*(sweep.bodies as *const [Body<D>] as *const [Body<2>]),
+                    &*(sweep.mirrored as *const [[f64; D]] as *const [[f64; 2]]),
+                    &*(sweep.terms as *const Terms<D> as *const Terms<2>),
+                )
+            };
+            Some(Plane {
+                sweep: Sweep {
+                    bodies,
+                    mirrored,
                     list: sweep.list,
-                    terms: &*(sweep.terms as *const Terms<D> as *const Terms<2>),
-                })
-            }
+                    terms,
+                    lanes: false,
+                },
+                bodies,
+                mirrored,
+                list: sweep.list,
+                terms,
+            })
         }
     }
 
@@ -223,7 +236,7 @@ mod avx2 {
         /// `Sweep::momentum_chunk`, four partners at a time.
         #[target_feature(enable = "avx2,avx512f,avx512vl")]
         pub fn momentum(&self, c: &Chunk, acc: &mut [[f64; 2]], factors: &mut [[f64; 2]]) {
-            let (list, bodies, terms) = (self.list, self.bodies, self.terms);
+            let (list, bodies) = (self.list, self.bodies);
             let (start, base, fluid) = (
                 c.owners.start,
                 list.slots(c.owners.clone()).start,
@@ -250,17 +263,10 @@ mod avx2 {
                     }
                     slot += 4;
                 }
-                for slot in slot..slots.end {
-                    let j = list.partners()[slot] as usize;
-                    let bj = &bodies[j];
-                    let (force, f) = terms.momentum_pair(bi, bj, &bj.velocity);
-                    let into_j = &mut acc[j - start];
-                    for a in 0..2 {
-                        own[a] += bj.mass * force[a];
-                        into_j[a] -= bi.mass * force[a];
-                    }
-                    factors[slot - base] = f;
-                }
+                let rest = slot..slots.end;
+                let into = Some((&mut *acc, start));
+                self.sweep
+                    .momentum_slots(i, rest, &mut own, into, factors, base);
                 let slots = list.wall_slots(i);
                 let mut slot = slots.start;
                 while slot + 4 <= slots.end {
@@ -285,15 +291,9 @@ mod avx2 {
                     }
                     slot += 4;
                 }
-                for slot in slot..slots.end {
-                    let j = list.partners()[slot] as usize;
-                    let bj = &bodies[j];
-                    let (force, f) = terms.momentum_pair(bi, bj, &self.mirrored[j - fluid]);
-                    for a in 0..2 {
-                        own[a] += bj.mass * force[a];
-                    }
-                    factors[slot - base] = f;
-                }
+                let rest = slot..slots.end;
+                self.sweep
+                    .momentum_slots(i, rest, &mut own, None, factors, base);
                 for a in 0..2 {
                     acc[i - start][a] += own[a];
                 }
@@ -366,15 +366,10 @@ mod avx2 {
                     }
                     slot += 4;
                 }
-                for slot in slot..slots.end {
-                    let j = list.partners()[slot] as usize;
-                    let bj = &bodies[j];
-                    let f = factors[slot - base];
-                    let continuity = terms.continuity_pair(bi, bj, f);
-                    let (to_i, to_j) = terms.diffusion_pair(bi, bj, f);
-                    own += bj.mass * (continuity + to_i);
-                    acc[j - start] += bi.mass * (continuity + to_j);
-                }
+                let rest = slot..slots.end;
+                let into = Some((&mut *acc, start));
+                self.sweep
+                    .density_slots(i, rest, &mut own, into, factors, base);
                 let slots = list.wall_slots(i);
                 let mut slot = slots.start;
                 while slot + 4 <= slots.end {
@@ -386,10 +381,9 @@ mod avx2 {
                     }
                     slot += 4;
                 }
-                for slot in slot..slots.end {
-                    let bj = &bodies[list.partners()[slot] as usize];
-                    own += bj.mass * terms.continuity_pair(bi, bj, factors[slot - base]);
-                }
+                let rest = slot..slots.end;
+                self.sweep
+                    .density_slots(i, rest, &mut own, None, factors, base);
                 acc[i - start] += own;
             }
         }

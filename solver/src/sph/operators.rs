@@ -258,38 +258,52 @@ impl<const D: usize> Sweep<'_, D> {
 
     /// One chunk's momentum terms into its accumulator, pair by pair.
     fn momentum_chunk(&self, c: &Chunk, acc: &mut [[f64; D]], factors: &mut [[f64; 2]]) {
-        let (list, bodies, terms) = (self.list, self.bodies, self.terms);
-        let (start, base, fluid) = (
-            c.owners.start,
-            list.slots(c.owners.clone()).start,
-            list.fluid(),
-        );
+        let list = self.list;
+        let (start, base) = (c.owners.start, list.slots(c.owners.clone()).start);
         for i in c.owners.clone() {
-            let bi = &bodies[i];
             let mut own = [0.0; D];
-            for slot in list.fluid_slots(i) {
-                let j = list.partners()[slot] as usize;
-                let bj = &bodies[j];
-                let (force, f) = terms.momentum_pair(bi, bj, &bj.velocity);
-                let into_j = &mut acc[j - start];
-                for a in 0..D {
-                    own[a] += bj.mass * force[a];
-                    into_j[a] -= bi.mass * force[a];
-                }
-                factors[slot - base] = f;
-            }
-            for slot in list.wall_slots(i) {
-                let j = list.partners()[slot] as usize;
-                let bj = &bodies[j];
-                let (force, f) = terms.momentum_pair(bi, bj, &self.mirrored[j - fluid]);
-                for a in 0..D {
-                    own[a] += bj.mass * force[a];
-                }
-                factors[slot - base] = f;
-            }
+            let into = (&mut *acc, start);
+            self.momentum_slots(i, list.fluid_slots(i), &mut own, Some(into), factors, base);
+            self.momentum_slots(i, list.wall_slots(i), &mut own, None, factors, base);
             for a in 0..D {
                 acc[i - start][a] += own[a];
             }
+        }
+    }
+
+    /// Fluid place i's momentum terms over its partners in `slots`, pair
+    /// by pair: into i's sum `own`, into the partners' accumulators (from
+    /// place `start`) if they are fluid (`into`), and each pair's factors
+    /// into `factors` (from slot `base`).
+    #[inline(always)]
+    pub fn momentum_slots(
+        &self,
+        i: usize,
+        slots: std::ops::Range<usize>,
+        own: &mut [f64; D],
+        mut into: Option<(&mut [[f64; D]], usize)>,
+        factors: &mut [[f64; 2]],
+        base: usize,
+    ) {
+        let (bi, fluid) = (&self.bodies[i], self.list.fluid());
+        for slot in slots {
+            let j = self.list.partners()[slot] as usize;
+            let bj = &self.bodies[j];
+            let viscous = if j < fluid {
+                &bj.velocity
+            } else {
+                &self.mirrored[j - fluid]
+            };
+            let (force, f) = self.terms.momentum_pair(bi, bj, viscous);
+            for a in 0..D {
+                own[a] += bj.mass * force[a];
+            }
+            if let Some((acc, start)) = &mut into {
+                for a in 0..D {
+                    acc[j - *start][a] -= bi.mass * force[a];
+                }
+            }
+            factors[slot - base] = f;
         }
     }
 
@@ -308,27 +322,45 @@ impl<const D: usize> Sweep<'_, D> {
 
     /// One chunk's density terms into its accumulator, pair by pair.
     fn density_chunk(&self, c: &Chunk, acc: &mut [f64], factors: &[[f64; 2]]) {
-        let (list, bodies, terms) = (self.list, self.bodies, self.terms);
+        let list = self.list;
         let (start, base) = (c.owners.start, list.slots(c.owners.clone()).start);
         for i in c.owners.clone() {
-            let bi = &bodies[i];
             let mut own = 0.0;
-            for slot in list.fluid_slots(i) {
-                let j = list.partners()[slot] as usize;
-                let bj = &bodies[j];
-                let f = factors[slot - base];
-                let continuity = terms.continuity_pair(bi, bj, f);
-                let (to_i, to_j) = terms.diffusion_pair(bi, bj, f);
-                own += bj.mass * (continuity + to_i);
-                acc[j - start] += bi.mass * (continuity + to_j);
-            }
-            // Across a wall the extrapolated density carries the
-            // hydrostatic jump, which the diffusion must not smooth.
-            for slot in list.wall_slots(i) {
-                let bj = &bodies[list.partners()[slot] as usize];
-                own += bj.mass * terms.continuity_pair(bi, bj, factors[slot - base]);
-            }
+            let into = (&mut *acc, start);
+            self.density_slots(i, list.fluid_slots(i), &mut own, Some(into), factors, base);
+            self.density_slots(i, list.wall_slots(i), &mut own, None, factors, base);
             acc[i - start] += own;
+        }
+    }
+
+    /// Fluid place i's density terms over its partners in `slots`, pair by
+    /// pair, as `momentum_slots`: continuity, and between fluid particles
+    /// (`into`) the diffusion. Across a wall the extrapolated density
+    /// carries the hydrostatic jump, which the diffusion must not smooth.
+    #[inline(always)]
+    pub fn density_slots(
+        &self,
+        i: usize,
+        slots: std::ops::Range<usize>,
+        own: &mut f64,
+        mut into: Option<(&mut [f64], usize)>,
+        factors: &[[f64; 2]],
+        base: usize,
+    ) {
+        let bi = &self.bodies[i];
+        for slot in slots {
+            let j = self.list.partners()[slot] as usize;
+            let bj = &self.bodies[j];
+            let f = factors[slot - base];
+            let continuity = self.terms.continuity_pair(bi, bj, f);
+            match &mut into {
+                Some((acc, start)) => {
+                    let (to_i, to_j) = self.terms.diffusion_pair(bi, bj, f);
+                    *own += bj.mass * (continuity + to_i);
+                    acc[j - *start] += bi.mass * (continuity + to_j);
+                }
+                None => *own += bj.mass * continuity,
+            }
         }
     }
 }
