@@ -1,8 +1,9 @@
 //! Smoothed-particle hydrodynamics for blood (the FSI papers, 001 and 003
 //! in the seeds): smoothing kernels, equations of state, the cell-list
-//! neighbour search, the continuity, pressure and viscous operators, no-slip
-//! walls of dummy particles, and the weakly compressible step that
-//! advances them, and probes that read the flow at points.
+//! neighbour search, the continuity, pressure and viscous operators (and
+//! their AVX lanes in the plane), no-slip walls of dummy particles, the
+//! weakly compressible step that advances them, and probes that read the
+//! flow at points.
 
 pub mod eos;
 pub mod kernel;

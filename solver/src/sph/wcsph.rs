@@ -89,8 +89,10 @@ pub struct Evaluation {
 }
 
 /// A step's buffers, in the neighbour list's order, in the fluid's
-/// dimension.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// dimension. A step writes every buffer before it reads it, so they carry
+/// nothing from one step to the next but their memory: any two workspaces
+/// are equal, and two states are equal when their particles are.
+#[derive(Clone, Debug, Default)]
 pub enum Workspace {
     #[default]
     Empty,
@@ -99,8 +101,14 @@ pub enum Workspace {
     Three(Buffers<3>),
 }
 
+impl PartialEq for Workspace {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
 /// What a step writes besides the state, by place in the neighbour list.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default)]
 pub struct Buffers<const D: usize> {
     bodies: Vec<Body<D>>,
     /// The walls' mirrored velocities, by wall place.
