@@ -321,6 +321,7 @@ impl VerletList {
                 .par_iter()
                 .chain(walls.par_iter())
                 .zip(self.reference.par_iter())
+                .with_min_len(1024)
                 .any(|(a, b)| {
                     let s = domain.separation(a, b);
                     s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half

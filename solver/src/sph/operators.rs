@@ -413,11 +413,18 @@ where
     P: Send,
 {
     let chunks = list.chunks();
+    // A small list is swept on one thread: waking another costs more.
+    let per_thread = if list.partners().len() < ONE_THREAD_PAIRS {
+        chunks.len()
+    } else {
+        1
+    };
     scratch.resize_with(chunks.len(), Vec::new);
     scratch
         .par_iter_mut()
         .zip(chunks)
         .zip(pieces)
+        .with_min_len(per_thread)
         .for_each(|((acc, c), piece)| {
             acc.clear();
             acc.resize(c.end - c.owners.start, zero);
@@ -435,6 +442,7 @@ where
     let scratch = &*scratch;
     ranges
         .into_par_iter()
+        .with_min_len(per_thread)
         .map(|(start, piece)| {
             let stop = start + piece.len();
             for (c, acc) in chunks.iter().zip(scratch) {
@@ -446,6 +454,9 @@ where
         })
         .reduce(|| 0.0, f64::max)
 }
+
+/// Below this many listed pairs a sweep stays on one thread.
+const ONE_THREAD_PAIRS: usize = 4096;
 
 /// What an accumulator adds.
 trait Sum {
