@@ -71,10 +71,6 @@ mod avx2 {
     /// A sweep in the plane on a processor with AVX2 and AVX-512F/VL.
     pub struct Plane<'a> {
         sweep: Sweep<'a, 2>,
-        bodies: &'a [Body<2>],
-        mirrored: &'a [[f64; 2]],
-        list: &'a crate::sph::neighbours::VerletList,
-        terms: &'a Terms<2>,
     }
 
     impl<'a> Plane<'a> {
@@ -99,10 +95,6 @@ mod avx2 {
                     terms,
                     lanes: false,
                 },
-                bodies,
-                mirrored,
-                list: sweep.list,
-                terms,
             })
         }
     }
@@ -169,7 +161,7 @@ mod avx2 {
         #[inline]
         #[target_feature(enable = "avx2,avx512f,avx512vl")]
         fn separation(&self, i: &Body<2>, j: &Four) -> [__m256d; 2] {
-            let image = &self.terms.image;
+            let image = &self.sweep.terms.image;
             std::array::from_fn(|a| {
                 let d = _mm256_sub_pd(_mm256_set1_pd(i.position[a]), j.x[a]);
                 let length = _mm256_set1_pd(image.length[a]);
@@ -192,7 +184,7 @@ mod avx2 {
             j: &Four,
             viscous: [__m256d; 2],
         ) -> ([[f64; 4]; 2], [[f64; 4]; 2]) {
-            let t = self.terms;
+            let t = self.sweep.terms;
             let splat = _mm256_set1_pd;
             let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
             let s = self.separation(i, j);
@@ -236,7 +228,7 @@ mod avx2 {
         /// `Sweep::momentum_chunk`, four partners at a time.
         #[target_feature(enable = "avx2,avx512f,avx512vl")]
         pub fn momentum(&self, c: &Chunk, acc: &mut [[f64; 2]], factors: &mut [[f64; 2]]) {
-            let (list, bodies) = (self.list, self.bodies);
+            let (list, bodies) = (self.sweep.list, self.sweep.bodies);
             let (start, base, fluid) = (
                 c.owners.start,
                 list.slots(c.owners.clone()).start,
@@ -274,10 +266,10 @@ mod avx2 {
                     let four = load(bodies, j);
                     let viscous = std::array::from_fn(|a| {
                         _mm256_setr_pd(
-                            self.mirrored[j[0] - fluid][a],
-                            self.mirrored[j[1] - fluid][a],
-                            self.mirrored[j[2] - fluid][a],
-                            self.mirrored[j[3] - fluid][a],
+                            self.sweep.mirrored[j[0] - fluid][a],
+                            self.sweep.mirrored[j[1] - fluid][a],
+                            self.sweep.mirrored[j[2] - fluid][a],
+                            self.sweep.mirrored[j[3] - fluid][a],
                         )
                     });
                     let (force, f) = self.momentum_four(bi, &four, viscous);
@@ -333,7 +325,7 @@ mod avx2 {
         /// `Sweep::density_chunk`, four partners at a time.
         #[target_feature(enable = "avx2,avx512f,avx512vl")]
         pub fn density(&self, c: &Chunk, acc: &mut [f64], factors: &[[f64; 2]]) {
-            let (list, bodies, terms) = (self.list, self.bodies, self.terms);
+            let (list, bodies, terms) = (self.sweep.list, self.sweep.bodies, self.sweep.terms);
             let (start, base) = (c.owners.start, list.slots(c.owners.clone()).start);
             for i in c.owners.clone() {
                 let bi = &bodies[i];

@@ -28,7 +28,7 @@
 use super::eos::Eos;
 use super::kernel::{Dimension, Kernel};
 use super::neighbours::{Domain, VerletList};
-use super::operators::{Body, Image, Sweep, Terms};
+use super::operators::{Body, Sweep, Terms};
 use super::walls::{FluidField, Sample, WallState, Walls};
 use rayon::prelude::*;
 use thiserror::Error;
@@ -233,7 +233,13 @@ impl Fluid {
     /// Everything the sweeps read at `state`, by place in `list`: the
     /// particles, the fluid's pressures, and the walls' states from the
     /// fluid around them. Returns the fastest fluid particle's speed.
-    fn prepare<const D: usize>(&self, state: &State, list: &VerletList, b: &mut Buffers<D>) -> f64 {
+    fn prepare<const D: usize>(
+        &self,
+        state: &State,
+        list: &VerletList,
+        terms: &Terms<D>,
+        b: &mut Buffers<D>,
+    ) -> f64 {
         let fluid = state.mass.len();
         let order = list.order();
         let floor = if self.free_surface {
@@ -266,11 +272,11 @@ impl Fluid {
             .reduce(|| 0.0, f64::max);
         let field = FluidField {
             eos: &self.eos,
-            kernel: self.kernel.at(self.dimension, self.smoothing_length),
+            kernel: terms.kernel,
             body_force: self.body_force,
         };
         let (fluid_bodies, pressure, walls) = (&*fluid_bodies, &b.pressure, &state.walls);
-        let image = Image::<D>::of(&self.domain);
+        let image = &terms.image;
         b.walls.resize(wall_bodies.len(), WallState::default());
         b.mirrored.resize(wall_bodies.len(), [0.0; D]);
         wall_bodies
@@ -312,20 +318,6 @@ impl Fluid {
         speed
     }
 
-    fn sweep<'a, const D: usize>(
-        list: &'a VerletList,
-        terms: &'a Terms<D>,
-        b: &'a Buffers<D>,
-    ) -> Sweep<'a, D> {
-        Sweep {
-            bodies: &b.bodies,
-            mirrored: &b.mirrored,
-            list,
-            terms,
-            lanes: true,
-        }
-    }
-
     /// dv/dt of every fluid place, body force included, into
     /// `b.acceleration`, leaving the pairs' factors for `density_rates`;
     /// returns the largest |dv/dt|.
@@ -335,19 +327,20 @@ impl Fluid {
         terms: &Terms<D>,
         b: &mut Buffers<D>,
     ) -> f64 {
-        let (mut factors, mut chunks, mut acceleration) = (
-            std::mem::take(&mut b.factors),
-            std::mem::take(&mut b.momentum_chunks),
-            std::mem::take(&mut b.acceleration),
-        );
-        let largest = Self::sweep(list, terms, b).momentum(
-            head(&self.body_force),
-            &mut factors,
-            &mut chunks,
-            &mut acceleration,
-        );
-        (b.factors, b.momentum_chunks, b.acceleration) = (factors, chunks, acceleration);
-        largest
+        let sweep = Sweep {
+            bodies: &b.bodies,
+            mirrored: &b.mirrored,
+            list,
+            terms,
+            lanes: true,
+        };
+        let g = head(&self.body_force);
+        sweep.momentum(
+            g,
+            &mut b.factors,
+            &mut b.momentum_chunks,
+            &mut b.acceleration,
+        )
     }
 
     /// dρ/dt of every fluid place into `b.density_rate`, at the bodies'
@@ -358,12 +351,14 @@ impl Fluid {
         terms: &Terms<D>,
         b: &mut Buffers<D>,
     ) {
-        let (mut chunks, mut rate) = (
-            std::mem::take(&mut b.density_chunks),
-            std::mem::take(&mut b.density_rate),
-        );
-        Self::sweep(list, terms, b).density(&b.factors, &mut chunks, &mut rate);
-        (b.density_chunks, b.density_rate) = (chunks, rate);
+        let sweep = Sweep {
+            bodies: &b.bodies,
+            mirrored: &b.mirrored,
+            list,
+            terms,
+            lanes: true,
+        };
+        sweep.density(&b.factors, &mut b.density_chunks, &mut b.density_rate);
     }
 
     /// The accelerations and density rates at `state`, with the pressures
@@ -381,7 +376,7 @@ impl Fluid {
         list.refresh(&state.position, &state.walls.position, &self.domain);
         let mut b = Buffers::<D>::default();
         let terms = self.terms::<D>();
-        self.prepare(state, &list, &mut b);
+        self.prepare(state, &list, &terms, &mut b);
         self.accelerations(&list, &terms, &mut b);
         self.density_rates(&list, &terms, &mut b);
         let fluid = state.mass.len();
@@ -486,7 +481,7 @@ impl Fluid {
         let mut b = Buffers::<D>::take(&mut state.workspace);
         let list = &state.neighbour_list;
         let terms = self.terms::<D>();
-        let speed = self.prepare(state, list, &mut b);
+        let speed = self.prepare(state, list, &terms, &mut b);
         let acceleration = self.accelerations(list, &terms, &mut b);
         let dt = self.stable_step(speed, acceleration).min(max_dt);
         b.bodies[..list.fluid()]
@@ -504,36 +499,29 @@ impl Fluid {
         // by 1 + (c k Δt)²/2 each step).
         self.density_rates(list, &terms, &mut b);
         let place = &list.places()[..state.mass.len()];
-        // Each particle's update, and whether it broke.
+        // Each particle's update; the lowest index of those that broke.
         let broken = state
             .position
             .par_iter_mut()
             .zip(&mut state.velocity)
             .zip(&mut state.density)
             .zip(place)
+            .enumerate()
             .with_min_len(PARALLEL_MIN)
-            .map(|(((x, v), rho), &k)| {
+            .filter_map(|(i, (((x, v), rho), &k))| {
                 *v = padded(&b.bodies[k].velocity);
                 for a in 0..3 {
                     x[a] += dt * v[a];
                 }
                 self.wrap(x);
                 *rho += dt * b.density_rate[k];
-                self.broken(step, 0, x, v, *rho).is_some()
+                self.broken(step, i, x, v, *rho).map(|_| i)
             })
-            .reduce(|| false, |a, b| a || b);
+            .min();
         Buffers::put(b, &mut state.workspace);
-        if broken {
-            let first = (0..state.mass.len()).find_map(|i| {
-                self.broken(
-                    step,
-                    i,
-                    &state.position[i],
-                    &state.velocity[i],
-                    state.density[i],
-                )
-            });
-            return Err(first.expect("a broken particle"));
+        if let Some(i) = broken {
+            let (x, v, rho) = (&state.position[i], &state.velocity[i], state.density[i]);
+            return Err(self.broken(step, i, x, v, rho).expect("broken"));
         }
         let walls = &mut state.walls;
         walls
