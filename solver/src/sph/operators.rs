@@ -655,6 +655,48 @@ mod tests {
     /// largest rate).
     #[test]
     fn the_half_list_gives_the_full_sums() {
+        let (cloud, domain, h) = disordered();
+        let terms = terms(h, &domain, [1.0, 0.2, 0.1, 10.0]);
+        let (acc, rate) = cloud.summed(&domain, h, &terms);
+        let (half_acc, half_rate) = cloud.swept(&domain, h, &terms, true);
+        let largest = acc.iter().flatten().fold(0.0f64, |m, a| m.max(a.abs()));
+        for (a, b) in acc.iter().flatten().zip(half_acc.iter().flatten()) {
+            assert!((a - b).abs() < 1e-12 * largest, "{a} against {b}");
+        }
+        let largest = rate.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        for (a, b) in rate.iter().zip(&half_rate) {
+            assert!((a - b).abs() < 1e-12 * largest, "{a} against {b}");
+        }
+    }
+
+    /// The AVX lanes give the pair-by-pair sweep's numbers bit for bit, on
+    /// the disordered cloud, whose places have from a few to a few tens of
+    /// partners, so that full blocks of four and the pairs left over, fluid
+    /// and wall partners, all come in; with periodic images, which the
+    /// lanes wrap by their own selects; with every term on and with
+    /// pressure alone. On a processor without the lanes' features both
+    /// runs take the pair-by-pair path, and the test checks only that it
+    /// is deterministic.
+    #[test]
+    fn the_lanes_give_the_pair_by_pair_numbers() {
+        let (cloud, domain, h) = disordered();
+        for coefficients in [[1.0, 0.2, 0.1, 10.0], [0.0, 0.0, 0.0, 10.0]] {
+            let terms = terms(h, &domain, coefficients);
+            let bits = |lanes| {
+                let (acc, rate) = cloud.swept(&domain, h, &terms, lanes);
+                let acc = acc.into_iter().flatten().map(f64::to_bits);
+                acc.chain(rate.into_iter().map(f64::to_bits))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(true), bits(false), "coefficients {coefficients:?}");
+        }
+    }
+
+    /// A periodic 20 × 20 lattice disordered by a hundredth of its size,
+    /// with varying pressure, density, mass and velocity, its last 60
+    /// particles standing in for walls (mirrored velocities, no rates of
+    /// their own); and its domain and h.
+    fn disordered() -> (Cloud, Domain, f64) {
         let (x0, domain) = lattice(20, 1.0);
         let x: Vec<[f64; 3]> = x0
             .iter()
@@ -698,17 +740,7 @@ mod tests {
             fluid,
             x,
         };
-        let terms = terms(h, &domain, [1.0, 0.2, 0.1, 10.0]);
-        let (acc, rate) = cloud.summed(&domain, h, &terms);
-        let (half_acc, half_rate) = cloud.swept(&domain, h, &terms, true);
-        let largest = acc.iter().flatten().fold(0.0f64, |m, a| m.max(a.abs()));
-        for (a, b) in acc.iter().flatten().zip(half_acc.iter().flatten()) {
-            assert!((a - b).abs() < 1e-12 * largest, "{a} against {b}");
-        }
-        let largest = rate.iter().fold(0.0f64, |m, r| m.max(r.abs()));
-        for (a, b) in rate.iter().zip(&half_rate) {
-            assert!((a - b).abs() < 1e-12 * largest, "{a} against {b}");
-        }
+        (cloud, domain, h)
     }
 
     /// Morris's operator on the periodic shear wave v_x = sin(2π y/L)
