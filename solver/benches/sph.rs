@@ -50,16 +50,13 @@ fn shear_wave(n: usize) -> (Fluid, State) {
         .iter()
         .map(|x| [0.01 * (std::f64::consts::TAU * x[1]).sin(), 0.0, 0.0])
         .collect();
-    let state = State {
-        time: 0.0,
-        velocity,
-        density: vec![rho0; n * n],
-        mass: vec![rho0 * spacing * spacing; n * n],
+    let state = State::new(
         position,
-        walls: Walls::default(),
-        neighbour_list: Default::default(),
-        workspace: Default::default(),
-    };
+        velocity,
+        vec![rho0; n * n],
+        vec![rho0 * spacing * spacing; n * n],
+        Walls::default(),
+    );
     (fluid, state)
 }
 

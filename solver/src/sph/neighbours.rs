@@ -434,6 +434,22 @@ impl VerletList {
         self.builds += 1;
     }
 
+    /// Hands the fluid's cell order to the state: returns the state index
+    /// of each fluid place, and from then on fluid place k is state index
+    /// k, the caller having moved its fluid particles into that order (as
+    /// `wcsph::State` does). The walls' places are unchanged.
+    pub fn renumber_fluid(&mut self) -> Vec<usize> {
+        let f = self.fluid;
+        let order: Vec<usize> = self.order[..f].to_vec();
+        let reference: Vec<[f64; 3]> = order.iter().map(|&i| self.reference[i]).collect();
+        self.reference[..f].copy_from_slice(&reference);
+        for k in 0..f {
+            self.order[k] = k;
+            self.place[k] = k;
+        }
+        order
+    }
+
     /// The state index of each place (wall w as fluid + w).
     pub fn order(&self) -> &[usize] {
         &self.order

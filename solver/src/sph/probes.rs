@@ -114,16 +114,13 @@ mod tests {
             .iter()
             .map(|x| [1.0 + 2.0 * x[1], 0.5, 0.0])
             .collect();
-        let state = State {
-            time: 0.0,
-            density: vec![1000.0; n * n],
-            mass: vec![1000.0 * spacing * spacing; n * n],
-            velocity,
+        let state = State::new(
             position,
-            walls: Walls::default(),
-            neighbour_list: Default::default(),
-            workspace: Default::default(),
-        };
+            velocity,
+            vec![1000.0; n * n],
+            vec![1000.0 * spacing * spacing; n * n],
+            Walls::default(),
+        );
         let evaluation = Evaluation {
             acceleration: vec![[0.0; 3]; n * n],
             density_rate: vec![0.0; n * n],

@@ -59,6 +59,13 @@ pub struct Fluid {
 }
 
 /// The particles' state: fluid, and the walls that bound it.
+///
+/// `step` keeps the fluid in the neighbour list's cell order: each time it
+/// rebuilds the list it moves the fluid particles into that order, so
+/// that the step's loops read and write them in memory order, and each
+/// thread the same particles in every loop. `id` follows them: the index
+/// each fluid particle had when the state was made, which errors name.
+/// Wall particles keep their order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
     pub time: f64,
@@ -66,13 +73,49 @@ pub struct State {
     pub velocity: Vec<[f64; 3]>,
     pub density: Vec<f64>,
     pub mass: Vec<f64>,
+    pub id: Vec<usize>,
     pub walls: Walls,
     /// The neighbour list carried from step to step (rebuilt by `step` as
-    /// the particles move; start from `VerletList::default()`).
+    /// the particles move).
     pub neighbour_list: VerletList,
-    /// The step's buffers, kept so that a step allocates nothing (start
-    /// from `Workspace::default()`).
+    /// The step's buffers, kept so that a step allocates nothing.
     pub workspace: Workspace,
+}
+
+impl State {
+    /// Fluid particles at `position` with their velocities, densities and
+    /// masses, numbered in that order, bounded by `walls`, at time 0.
+    pub fn new(
+        position: Vec<[f64; 3]>,
+        velocity: Vec<[f64; 3]>,
+        density: Vec<f64>,
+        mass: Vec<f64>,
+        walls: Walls,
+    ) -> Self {
+        Self {
+            time: 0.0,
+            id: (0..position.len()).collect(),
+            position,
+            velocity,
+            density,
+            mass,
+            walls,
+            neighbour_list: VerletList::default(),
+            workspace: Workspace::default(),
+        }
+    }
+
+    /// Moves fluid particle `order[k]` to index k, for every k.
+    fn reorder_fluid(&mut self, order: &[usize]) {
+        fn by<T: Copy>(values: &mut Vec<T>, order: &[usize]) {
+            *values = order.iter().map(|&i| values[i]).collect();
+        }
+        by(&mut self.position, order);
+        by(&mut self.velocity, order);
+        by(&mut self.density, order);
+        by(&mut self.mass, order);
+        by(&mut self.id, order);
+    }
 }
 
 /// The fluid's rates at a state, with the pressures they came from.
@@ -398,9 +441,9 @@ impl Fluid {
         e
     }
 
-    /// What broke particle `particle` at step `step`, if anything: a state
-    /// not finite, a density outside [ρ0/2, 2ρ0], or a position out of the
-    /// domain across a bounded axis.
+    /// What broke the particle numbered `particle` at step `step`, if
+    /// anything: a state not finite, a density outside [ρ0/2, 2ρ0], or a
+    /// position out of the domain across a bounded axis.
     fn broken(
         &self,
         step: usize,
@@ -475,9 +518,14 @@ impl Fluid {
         if state.neighbour_list.radius() != support {
             state.neighbour_list = VerletList::new(support, self.skin());
         }
-        state
-            .neighbour_list
-            .refresh(&state.position, &state.walls.position, &self.domain);
+        let rebuilt =
+            state
+                .neighbour_list
+                .refresh(&state.position, &state.walls.position, &self.domain);
+        if rebuilt {
+            let order = state.neighbour_list.renumber_fluid();
+            state.reorder_fluid(&order);
+        }
         let mut b = Buffers::<D>::take(&mut state.workspace);
         let list = &state.neighbour_list;
         let terms = self.terms::<D>();
@@ -499,29 +547,31 @@ impl Fluid {
         // by 1 + (c k Δt)²/2 each step).
         self.density_rates(list, &terms, &mut b);
         let place = &list.places()[..state.mass.len()];
-        // Each particle's update; the lowest index of those that broke.
+        // Each particle's update; of those that broke, the lowest number
+        // and its index.
         let broken = state
             .position
             .par_iter_mut()
             .zip(&mut state.velocity)
             .zip(&mut state.density)
             .zip(place)
+            .zip(&state.id)
             .enumerate()
             .with_min_len(PARALLEL_MIN)
-            .filter_map(|(i, (((x, v), rho), &k))| {
+            .filter_map(|(i, ((((x, v), rho), &k), &id))| {
                 *v = padded(&b.bodies[k].velocity);
                 for a in 0..3 {
                     x[a] += dt * v[a];
                 }
                 self.wrap(x);
                 *rho += dt * b.density_rate[k];
-                self.broken(step, i, x, v, *rho).map(|_| i)
+                self.broken(step, id, x, v, *rho).map(|_| (id, i))
             })
             .min();
         Buffers::put(b, &mut state.workspace);
-        if let Some(i) = broken {
+        if let Some((id, i)) = broken {
             let (x, v, rho) = (&state.position[i], &state.velocity[i], state.density[i]);
-            return Err(self.broken(step, i, x, v, rho).expect("broken"));
+            return Err(self.broken(step, id, x, v, rho).expect("broken"));
         }
         let walls = &mut state.walls;
         walls
@@ -597,16 +647,13 @@ mod tests {
             .iter()
             .map(|x| [u * (k * x[1]).sin(), 0.0, 0.0])
             .collect();
-        let mut state = State {
-            time: 0.0,
-            velocity,
-            density: vec![rho0; count],
-            mass: vec![rho0 * spacing.powi(d as i32); count],
+        let mut state = State::new(
             position,
-            walls: Walls::default(),
-            neighbour_list: Default::default(),
-            workspace: Default::default(),
-        };
+            velocity,
+            vec![rho0; count],
+            vec![rho0 * spacing.powi(d as i32); count],
+            Walls::default(),
+        );
         let energy = |s: &State| -> f64 {
             s.velocity
                 .iter()
@@ -655,6 +702,74 @@ mod tests {
         );
     }
 
+    /// A step moves the fluid into the neighbour list's cell order and
+    /// each particle's numbers go with it: on a shuffled periodic lattice,
+    /// one step of 1e-9 s later every particle, found by its `id`, has its
+    /// own mass exactly and has moved from its own position by its
+    /// velocity times the step (to 1e-6 of that; the lattice is at rest
+    /// but for a uniform drift, so nothing accelerates it), and the order
+    /// did change (else the test would say nothing).
+    #[test]
+    fn a_step_reorders_the_fluid_with_its_numbers() {
+        let n = 12;
+        let spacing = 1.0 / n as f64;
+        // A lattice visited in a scrambled order: k → 5k mod n².
+        let position: Vec<[f64; 3]> = (0..n * n)
+            .map(|k| (5 * k) % (n * n))
+            .map(|p| {
+                let (i, j) = (p % n, p / n);
+                [(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, 0.0]
+            })
+            .collect();
+        let count = position.len();
+        let mass: Vec<f64> = (0..count).map(|k| 1.0 + k as f64 * 1e-3).collect();
+        let fluid = Fluid {
+            eos: Eos::Tait {
+                density: 1000.0,
+                sound_speed: 1.0,
+                exponent: 7.0,
+                background: 0.0,
+            },
+            viscosity: 1e-3,
+            artificial_viscosity: 0.0,
+            density_diffusion: 0.0,
+            free_surface: false,
+            kernel: Kernel::CubicSpline,
+            dimension: Dimension::Two,
+            smoothing_length: 1.3 * spacing,
+            domain: Domain {
+                origin: [0.0; 3],
+                lengths: [1.0, 1.0, 1.0],
+                periodic: [true, true, false],
+            },
+            body_force: [0.0; 3],
+        };
+        let before = State::new(
+            position,
+            vec![[0.1, -0.2, 0.0]; count],
+            vec![1000.0; count],
+            mass,
+            Walls::default(),
+        );
+        let mut state = before.clone();
+        fluid.step(1, &mut state, 1e-9).unwrap();
+        assert_ne!(state.id, before.id, "the step kept the order");
+        let mut seen = vec![false; count];
+        for (k, &id) in state.id.iter().enumerate() {
+            seen[id] = true;
+            assert_eq!(state.mass[k], before.mass[id]);
+            for a in 0..2 {
+                let moved = state.position[k][a] - before.position[id][a];
+                let drift = 1e-9 * before.velocity[id][a];
+                assert!(
+                    (moved - drift).abs() < 1e-6 * drift.abs(),
+                    "particle {id} moved {moved}"
+                );
+            }
+        }
+        assert!(seen.iter().all(|&s| s), "ids {:?}", state.id);
+    }
+
     /// A non-finite velocity, a density far from ρ0, or a particle leaving
     /// the domain stops the step with an error naming the particle, the
     /// quantity and the step.
@@ -681,17 +796,16 @@ mod tests {
             },
             body_force: [0.0; 3],
         };
-        let state = State {
-            time: 0.0,
-            // Particle 1 lies beyond the others' support (2h = 0.26 m).
-            position: vec![[0.45, 0.5, 0.0], [0.1, 0.1, 0.0], [0.5, 0.6, 0.0]],
-            velocity: vec![[0.0; 3]; 3],
-            density: vec![1000.0; 3],
-            mass: vec![10.0; 3],
-            walls: Walls::default(),
-            neighbour_list: Default::default(),
-            workspace: Default::default(),
-        };
+        // Particle 1 lies beyond the others' support (2h = 0.26 m); the
+        // first step sorts the three by cell, 1 first, so that the errors
+        // name the particles by number, not by their index in the state.
+        let state = State::new(
+            vec![[0.45, 0.5, 0.0], [0.1, 0.1, 0.0], [0.5, 0.6, 0.0]],
+            vec![[0.0; 3]; 3],
+            vec![1000.0; 3],
+            vec![10.0; 3],
+            Walls::default(),
+        );
         let mut nan = state.clone();
         nan.velocity[1][0] = f64::NAN;
         let error = fluid.step(7, &mut nan, 1.0).unwrap_err();

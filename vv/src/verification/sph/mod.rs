@@ -246,16 +246,8 @@ pub fn fluid_state(
     walls: Walls,
 ) -> State {
     let n = position.len();
-    State {
-        time: 0.0,
-        velocity: vec![[0.0; 3]; n],
-        mass: vec![rho0 * spacing * spacing; n],
-        density,
-        position,
-        walls,
-        neighbour_list: Default::default(),
-        workspace: Default::default(),
-    }
+    let mass = vec![rho0 * spacing * spacing; n];
+    State::new(position, vec![[0.0; 3]; n], density, mass, walls)
 }
 
 /// Wall particles at `position`, moving at `velocity`, of mass ρ0 Δ².
@@ -353,6 +345,10 @@ pub struct Snapshot {
     pub density: Vec<f64>,
     /// 0 fluid, 1 wall.
     pub wall: Vec<f64>,
+    /// Each particle's number: the fluid's `State::id`, then the walls'
+    /// indices after the fluid's count. The solver reorders the fluid as
+    /// it goes; ParaView follows a particle by this field.
+    pub id: Vec<f64>,
 }
 
 impl Snapshot {
@@ -373,6 +369,10 @@ impl Snapshot {
                 evaluation.walls.iter().map(|s| s.density).collect(),
             ),
             wall: chain(&vec![0.0; state.position.len()], vec![1.0; w.len()]),
+            id: (state.id.iter().copied())
+                .chain(state.position.len()..state.position.len() + w.len())
+                .map(|i| i as f64)
+                .collect(),
         }
     }
 }
@@ -421,6 +421,11 @@ pub fn write_series(
                     name: "wall",
                     components: 1,
                     values: &s.wall,
+                },
+                VtuField {
+                    name: "id",
+                    components: 1,
+                    values: &s.id,
                 },
             ],
         )

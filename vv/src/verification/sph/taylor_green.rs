@@ -191,16 +191,9 @@ impl Setup {
             .iter()
             .map(|&x| self.fluid.eos.density(self.pressure_at(x, 0.0)))
             .collect();
-        let state = State {
-            time: 0.0,
-            velocity: position.iter().map(|&x| self.velocity_at(x, 0.0)).collect(),
-            mass: density.iter().map(|rho| rho * d * d).collect(),
-            density,
-            position,
-            walls: Walls::default(),
-            neighbour_list: Default::default(),
-            workspace: Default::default(),
-        };
+        let velocity = position.iter().map(|&x| self.velocity_at(x, 0.0)).collect();
+        let mass = density.iter().map(|rho| rho * d * d).collect();
+        let state = State::new(position, velocity, density, mass, Walls::default());
         let domain = Domain {
             origin: [0.0, 0.0, -1.0],
             lengths: [l, l, 2.0],
