@@ -13,7 +13,10 @@
 //! wall time. One warm-up run of each per level is
 //! discarded (it fills FEniCSx's JIT cache and the page cache). Medians of
 //! the repetitions are reported, with the ratio FEniCSx / ours (above 1:
-//! we are faster).
+//! we are faster), and each repetition's ratio of the solve times: the two
+//! codes of a repetition run back to back, in turns first, so that a
+//! machine whose speed drifts (a shared or throttled one) moves both, and
+//! the spread of those ratios shows how far the median can be trusted.
 
 use crate::case::Case;
 use serde::{Deserialize, Serialize};
@@ -53,6 +56,9 @@ pub struct BenchLevel {
     pub steps: Option<usize>,
     pub ours: Timing,
     pub theirs: Timing,
+    /// Each repetition's solve time, theirs / ours.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub solve_ratios: Vec<f64>,
 }
 
 /// Medians over the repetitions [s], and peak memory [MiB].
@@ -161,8 +167,11 @@ fn measure(
                     format!("repetition {rep}/{repetitions}")
                 }
             ));
-            for (side, command) in [ours(), theirs()].into_iter().enumerate() {
-                let run = run_worker(command)?;
+            // In turns first, so that neither always runs on a machine the
+            // other has just warmed (or heated).
+            let sides = if rep % 2 == 0 { [0, 1] } else { [1, 0] };
+            for side in sides {
+                let run = run_worker(if side == 0 { ours() } else { theirs() })?;
                 // A worker that solved another level would time the wrong thing.
                 if run.0.label != label {
                     return Err(format!(
@@ -176,6 +185,11 @@ fn measure(
             }
         }
         let [ours, theirs] = runs;
+        let solve_ratios = ours
+            .iter()
+            .zip(&theirs)
+            .map(|(o, t)| t.0.solve_s / o.0.solve_s)
+            .collect();
         levels.push(BenchLevel {
             label,
             dofs: ours[0].0.dofs,
@@ -183,6 +197,7 @@ fn measure(
             steps: crate::verification::sph::lammps::bench_steps(case),
             ours: medians(&ours),
             theirs: medians(&theirs),
+            solve_ratios,
         });
     }
     Ok(levels)

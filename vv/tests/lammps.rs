@@ -93,7 +93,11 @@ fn the_driver_reproduces_the_committed_poiseuille_outputs() {
 
 /// `vv bench` on the dam break: both codes run every bench level on the
 /// same particles for the same steps, and the report gives particle-steps
-/// per second for both and their ratio.
+/// per second for both and their ratio, with the range of the
+/// repetitions' ratios. With two repetitions the ratio of the median solve
+/// times is a weighted mean of the two repetitions' ratios, so it lies
+/// between them: a ratio taken from other runs than the medians' would
+/// not.
 #[test]
 fn bench_times_both_codes_on_the_same_particles() {
     if !lammps() {
@@ -105,7 +109,7 @@ fn bench_times_both_codes_on_the_same_particles() {
         "bench",
         "cases/sph/dam-break.toml",
         "--repetitions",
-        "1",
+        "2",
         "--out",
         out,
     ]);
@@ -119,9 +123,24 @@ fn bench_times_both_codes_on_the_same_particles() {
     let results = json(&dir.path().join("bench.json"));
     let levels = results[0]["bench"]["levels"].as_array().unwrap();
     assert_eq!(levels.len(), 3, "{results:#}");
+    assert!(report.contains("(range)"), "{report}");
     for l in levels {
         assert_eq!(l["dofs"], l["external_dofs"], "same particles: {l:#}");
         assert_eq!(l["steps"], 200);
-        assert!(l["theirs"]["solve_s"].as_f64().unwrap() > 0.0);
+        let solve = |side: &str| l[side]["solve_s"].as_f64().unwrap();
+        assert!(solve("theirs") > 0.0 && solve("ours") > 0.0, "{l:#}");
+        let ratios: Vec<f64> = l["solve_ratios"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r.as_f64().unwrap())
+            .collect();
+        assert_eq!(ratios.len(), 2, "{l:#}");
+        let ratio = solve("theirs") / solve("ours");
+        let (lo, hi) = (ratios[0].min(ratios[1]), ratios[0].max(ratios[1]));
+        assert!(
+            lo * (1.0 - 1e-12) <= ratio && ratio <= hi * (1.0 + 1e-12),
+            "{ratio} outside the repetitions' {ratios:?}"
+        );
     }
 }

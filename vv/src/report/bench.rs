@@ -103,25 +103,50 @@ fn throughput_line(bench: &Bench) -> String {
     )
 }
 
+/// The range of the repetitions' ratios `ratios`, each taken through
+/// `f`, as " (lo–hi)"; empty for fewer than two.
+fn spread(ratios: &[f64], f: impl Fn(f64) -> f64) -> String {
+    if ratios.len() < 2 {
+        return String::new();
+    }
+    let (lo, hi) = ratios
+        .iter()
+        .map(|&r| f(r))
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+            (lo.min(r), hi.max(r))
+        });
+    format!(" ({}–{})", sig(lo, 3), sig(hi, 3))
+}
+
 fn row_cells(l: &BenchLevel) -> Vec<String> {
     let mut cells = vec![l.label.clone(), format!("{} / {}", l.dofs, l.external_dofs)];
-    for (_, time) in PHASES {
+    for (phase, time) in PHASES {
         let (a, b) = (time(&l.ours), time(&l.theirs));
         // A Newton solve interleaves assembly and factorisation: neither
         // code times its assembly apart, and there is no ratio to show.
         if a == 0.0 && b == 0.0 {
             cells.extend(["—".into(), "—".into(), "—".into()]);
         } else {
-            cells.extend([sig(a, 3), sig(b, 3), format!("{}×", sig(b / a, 3))]);
+            let range = if phase == "solve" {
+                spread(&l.solve_ratios, |r| r)
+            } else {
+                String::new()
+            };
+            cells.extend([sig(a, 3), sig(b, 3), format!("{}×{range}", sig(b / a, 3))]);
         }
     }
     cells.extend([sig(l.ours.peak_rss_mib, 4), sig(l.theirs.peak_rss_mib, 4)]);
     if let Some((ours, theirs)) = throughput(l) {
+        // Same particles and steps: the throughput ratio of a repetition
+        // is its solve ratio.
+        let range = spread(&l.solve_ratios, |r| {
+            r * l.dofs as f64 / l.external_dofs as f64
+        });
         cells.extend([
             l.steps.unwrap_or(0).to_string(),
             sig(ours, 3),
             sig(theirs, 3),
-            format!("{}×", sig(ours / theirs, 3)),
+            format!("{}×{range}", sig(ours / theirs, 3)),
         ]);
     }
     cells
@@ -131,10 +156,15 @@ fn header_cells(code: &str, stepping: bool) -> Vec<String> {
     let size = if stepping { "particles" } else { "unknowns" };
     let mut cells = vec!["level".to_string(), format!("{size} (vv / {code})")];
     for (phase, _) in PHASES {
+        let ratio = if phase == "solve" {
+            format!("{code}/vv (range over repetitions)")
+        } else {
+            format!("{code}/vv")
+        };
         cells.extend([
             format!("{phase} vv [s]"),
             format!("{phase} {code} [s]"),
-            format!("{code}/vv"),
+            ratio,
         ]);
     }
     cells.extend([
@@ -146,7 +176,7 @@ fn header_cells(code: &str, stepping: bool) -> Vec<String> {
             "steps".into(),
             "vv [particle-steps/s]".into(),
             format!("{code} [particle-steps/s]"),
-            format!("vv/{code}"),
+            format!("vv/{code} (range)"),
         ]);
     }
     cells
