@@ -703,6 +703,33 @@ mod tests {
         );
     }
 
+    /// Water of ρ0 = 1000 kg/m³, c0 = 1 m/s and μ = 1e-3 Pa s in the unit
+    /// square of the plane, periodic along `periodic`, smoothed over `h`,
+    /// with no bulk viscosity, diffusion or body force.
+    fn still_water(h: f64, periodic: [bool; 3]) -> Fluid {
+        Fluid {
+            eos: Eos::Tait {
+                density: 1000.0,
+                sound_speed: 1.0,
+                exponent: 7.0,
+                background: 0.0,
+            },
+            viscosity: 1e-3,
+            artificial_viscosity: 0.0,
+            density_diffusion: 0.0,
+            free_surface: false,
+            kernel: Kernel::CubicSpline,
+            dimension: Dimension::Two,
+            smoothing_length: h,
+            domain: Domain {
+                origin: [0.0; 3],
+                lengths: [1.0, 1.0, 1.0],
+                periodic,
+            },
+            body_force: [0.0; 3],
+        }
+    }
+
     /// A step moves the fluid into the neighbour list's cell order and
     /// each particle's numbers go with it: on a shuffled periodic lattice,
     /// one step of 1e-9 s later every particle, found by its `id`, has its
@@ -724,27 +751,7 @@ mod tests {
             .collect();
         let count = position.len();
         let mass: Vec<f64> = (0..count).map(|k| 1.0 + k as f64 * 1e-3).collect();
-        let fluid = Fluid {
-            eos: Eos::Tait {
-                density: 1000.0,
-                sound_speed: 1.0,
-                exponent: 7.0,
-                background: 0.0,
-            },
-            viscosity: 1e-3,
-            artificial_viscosity: 0.0,
-            density_diffusion: 0.0,
-            free_surface: false,
-            kernel: Kernel::CubicSpline,
-            dimension: Dimension::Two,
-            smoothing_length: 1.3 * spacing,
-            domain: Domain {
-                origin: [0.0; 3],
-                lengths: [1.0, 1.0, 1.0],
-                periodic: [true, true, false],
-            },
-            body_force: [0.0; 3],
-        };
+        let fluid = still_water(1.3 * spacing, [true, true, false]);
         let before = State::new(
             position,
             vec![[0.1, -0.2, 0.0]; count],
@@ -776,27 +783,7 @@ mod tests {
     /// quantity and the step.
     #[test]
     fn broken_states_are_reported_with_their_particle_and_step() {
-        let fluid = Fluid {
-            eos: Eos::Tait {
-                density: 1000.0,
-                sound_speed: 1.0,
-                exponent: 7.0,
-                background: 0.0,
-            },
-            viscosity: 1e-3,
-            artificial_viscosity: 0.0,
-            density_diffusion: 0.0,
-            free_surface: false,
-            kernel: Kernel::CubicSpline,
-            dimension: Dimension::Two,
-            smoothing_length: 0.13,
-            domain: Domain {
-                origin: [0.0; 3],
-                lengths: [1.0, 1.0, 1.0],
-                periodic: [true, false, false],
-            },
-            body_force: [0.0; 3],
-        };
+        let fluid = still_water(0.13, [true, false, false]);
         // Particle 1 lies beyond the others' support (2h = 0.26 m); the
         // first step sorts the three by cell, 1 first, so that the errors
         // name the particles by number, not by their index in the state.
