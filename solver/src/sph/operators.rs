@@ -227,7 +227,24 @@ pub struct Sweep<'a, const D: usize> {
     pub lanes: bool,
 }
 
-impl<const D: usize> Sweep<'_, D> {
+impl<'a, const D: usize> Sweep<'a, D> {
+    /// The sweeps of `bodies` and the walls' `mirrored` velocities over
+    /// `list`, in the lanes where the processor has them.
+    pub fn new(
+        bodies: &'a [Body<D>],
+        mirrored: &'a [[f64; D]],
+        list: &'a VerletList,
+        terms: &'a Terms<D>,
+    ) -> Self {
+        Self {
+            bodies,
+            mirrored,
+            list,
+            terms,
+            lanes: true,
+        }
+    }
+
     /// dv/dt of every fluid place from pressure, laminar and bulk
     /// viscosity and the body force g into `out` [m/s²], and each pair's
     /// factors, by slot, into `factors` for `density`; returns the largest

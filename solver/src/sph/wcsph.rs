@@ -370,13 +370,7 @@ impl Fluid {
         terms: &Terms<D>,
         b: &mut Buffers<D>,
     ) -> f64 {
-        let sweep = Sweep {
-            bodies: &b.bodies,
-            mirrored: &b.mirrored,
-            list,
-            terms,
-            lanes: true,
-        };
+        let sweep = Sweep::new(&b.bodies, &b.mirrored, list, terms);
         let g = head(&self.body_force);
         sweep.momentum(
             g,
@@ -394,13 +388,7 @@ impl Fluid {
         terms: &Terms<D>,
         b: &mut Buffers<D>,
     ) {
-        let sweep = Sweep {
-            bodies: &b.bodies,
-            mirrored: &b.mirrored,
-            list,
-            terms,
-            lanes: true,
-        };
+        let sweep = Sweep::new(&b.bodies, &b.mirrored, list, terms);
         sweep.density(&b.factors, &mut b.density_chunks, &mut b.density_rate);
     }
 
