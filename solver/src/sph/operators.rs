@@ -721,28 +721,64 @@ mod tests {
         }
     }
 
-    /// A periodic 20 × 20 lattice disordered by a hundredth of its size,
+    /// The sweeps give the same numbers, bit for bit, on one thread and on
+    /// two: on 100 × 100 particles (about 130,000 listed pairs, above the
+    /// size a step keeps on one thread), the chunks' sums are gathered in
+    /// chunk order whichever thread made them.
+    #[test]
+    fn the_sweeps_give_the_same_numbers_on_one_thread_and_on_two() {
+        let (cloud, domain, h) = disordered_lattice(100);
+        let mut list = VerletList::new(Kernel::SUPPORT * h, 0.2 * h);
+        list.refresh(&cloud.x[..cloud.fluid], &cloud.x[cloud.fluid..], &domain);
+        assert_eq!(
+            min_len(&list, 1),
+            1,
+            "{} pairs stay on one thread",
+            list.partners().len()
+        );
+        let terms = terms(h, &domain, [1.0, 0.2, 0.1, 10.0]);
+        let bits = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (acc, rate) = pool.install(|| cloud.swept(&domain, h, &terms, true));
+            let acc = acc.into_iter().flatten().map(f64::to_bits);
+            acc.chain(rate.into_iter().map(f64::to_bits))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(1), bits(2));
+    }
+
+    /// A periodic 20 × 20 lattice disordered by a fifth of its spacing,
     /// with varying pressure, density, mass and velocity, its last 60
     /// particles standing in for walls (mirrored velocities, no rates of
     /// their own); and its domain and h.
     fn disordered() -> (Cloud, Domain, f64) {
-        let (x0, domain) = lattice(20, 1.0);
+        disordered_lattice(20)
+    }
+
+    /// The same on m × m particles, disordered by a fifth of a spacing,
+    /// the last three rows walls, h = 1.3 spacings.
+    fn disordered_lattice(m: usize) -> (Cloud, Domain, f64) {
+        let (x0, domain) = lattice(m, 1.0);
+        let spacing = 1.0 / m as f64;
         let x: Vec<[f64; 3]> = x0
             .iter()
             .enumerate()
             .map(|(k, p)| {
                 let k = k as f64;
                 [
-                    p[0] + 0.01 * (1.3 * k).sin(),
-                    p[1] + 0.01 * (0.7 * k).cos(),
+                    p[0] + 0.2 * spacing * (1.3 * k).sin(),
+                    p[1] + 0.2 * spacing * (0.7 * k).cos(),
                     0.0,
                 ]
             })
             .map(|p| [p[0].rem_euclid(1.0), p[1].rem_euclid(1.0), 0.0])
             .collect();
         let n = x.len();
-        let fluid = n - 60;
-        let h = 1.3 / 20.0;
+        let fluid = n - 3 * m;
+        let h = 1.3 * spacing;
         let velocity: Vec<[f64; 3]> = (0..n)
             .map(|k| [(0.1 * k as f64).sin(), (0.17 * k as f64).cos(), 0.0])
             .collect();

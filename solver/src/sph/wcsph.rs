@@ -62,10 +62,11 @@ pub struct Fluid {
 ///
 /// `step` keeps the fluid in the neighbour list's cell order: each time it
 /// rebuilds the list it moves the fluid particles into that order, so
-/// that the step's loops read and write them in memory order, and each
-/// thread the same particles in every loop. `id` follows them: the index
-/// each fluid particle had when the state was made, which errors name.
-/// Wall particles keep their order.
+/// that the step's loops read and write them in memory order. `id`
+/// follows them: the number of each fluid particle (its index when the
+/// state was made, with `State::new`), which errors name. The fluid's
+/// vectors, `id` among them, have one entry per fluid particle. Wall
+/// particles keep their order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
     pub time: f64,
@@ -502,6 +503,18 @@ impl Fluid {
     where
         Buffers<D>: InWorkspace,
     {
+        let n = state.mass.len();
+        assert!(
+            [
+                state.position.len(),
+                state.velocity.len(),
+                state.density.len(),
+                state.id.len()
+            ]
+            .iter()
+            .all(|&len| len == n),
+            "an SPH state needs one position, velocity, density, mass and id per fluid particle"
+        );
         let support = Kernel::SUPPORT * self.smoothing_length;
         if state.neighbour_list.radius() != support {
             state.neighbour_list = VerletList::new(support, self.skin());
