@@ -54,9 +54,7 @@ pub(super) fn headline(bench: &Bench) -> String {
         .iter()
         .map(|l| l.theirs.wall_s / l.ours.wall_s)
         .collect();
-    let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| {
-        (lo.min(r), hi.max(r))
-    });
+    let (lo, hi) = bounds(ratios.iter().copied());
     let faster = ratios.iter().filter(|&&r| r > 1.0).count();
     let throughput = throughput_line(bench);
     format!(
@@ -92,9 +90,7 @@ fn throughput_line(bench: &Bench) -> String {
     if ratios.is_empty() {
         return String::new();
     }
-    let (lo, hi) = ratios.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| {
-        (lo.min(r), hi.max(r))
-    });
+    let (lo, hi) = bounds(ratios.iter().copied());
     format!(
         " Throughput of the time steps alone (particle-steps per second of the solve, same particles and steps), vv / {}: {}× to {}×.",
         bench.code,
@@ -109,13 +105,15 @@ fn spread(ratios: &[f64], f: impl Fn(f64) -> f64) -> String {
     if ratios.len() < 2 {
         return String::new();
     }
-    let (lo, hi) = ratios
-        .iter()
-        .map(|&r| f(r))
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
-            (lo.min(r), hi.max(r))
-        });
+    let (lo, hi) = bounds(ratios.iter().map(|&r| f(r)));
     format!(" ({}–{})", sig(lo, 3), sig(hi, 3))
+}
+
+/// The smallest and the largest of positive `values`.
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    })
 }
 
 fn row_cells(l: &BenchLevel) -> Vec<String> {
@@ -278,8 +276,7 @@ impl Scaling<'_> {
         }
         let xs = series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
         let ys = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
-        let (x0, x1) = xs.fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
-        let (y0, y1) = ys.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
+        let ((x0, x1), (y0, y1)) = (bounds(xs), bounds(ys));
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(root)
             .caption(
