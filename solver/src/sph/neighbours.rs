@@ -253,6 +253,20 @@ pub fn neighbours(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Neighbours {
 /// depend on the thread count.
 pub const CHUNKS: usize = 16;
 
+/// Below this many listed pairs a step runs on one thread: a step then
+/// takes a fraction of a millisecond, and handing its dozen loops to a
+/// second thread and back costs about what the thread saves. On the
+/// 2-core machine of the `vv bench` figures (median of 12 paired runs),
+/// the Poiseuille channel's 1,216 particles (about 12,000 pairs) stepped
+/// 18 % faster on one thread than on two, the dam break's 4,898 (47,000
+/// pairs) as fast, its 16,178 (157,000 pairs) 5–15 % slower.
+const ONE_THREAD_PAIRS: usize = 65_536;
+
+/// The fewest particles a parallel loop of a large step hands one thread:
+/// below a few thousand, handing work to another thread costs more than it
+/// saves.
+pub const PARALLEL_MIN: usize = 1024;
+
 /// Places a build lists partners for in one task.
 const BUILD_BLOCK: usize = 1024;
 
@@ -321,7 +335,7 @@ impl VerletList {
                 .par_iter()
                 .chain(walls.par_iter())
                 .zip(self.reference.par_iter())
-                .with_min_len(1024)
+                .with_min_len(self.min_len(PARALLEL_MIN))
                 .any(|(a, b)| {
                     let s = domain.separation(a, b);
                     s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
@@ -448,6 +462,18 @@ impl VerletList {
             self.place[k] = k;
         }
         order
+    }
+
+    /// The fewest items a parallel loop of a step over this list (its
+    /// chunks, its particles) hands one thread: `fine`, or all of them
+    /// below `ONE_THREAD_PAIRS` listed pairs, where the whole step stays
+    /// on one thread.
+    pub fn min_len(&self, fine: usize) -> usize {
+        if self.partners.len() < ONE_THREAD_PAIRS {
+            usize::MAX
+        } else {
+            fine
+        }
     }
 
     /// The state index of each place (wall w as fluid + w).

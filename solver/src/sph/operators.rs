@@ -430,7 +430,7 @@ where
     P: Send,
 {
     let chunks = list.chunks();
-    let per_thread = min_len(list, 1);
+    let per_thread = list.min_len(1);
     scratch.resize_with(chunks.len(), Vec::new);
     scratch
         .par_iter_mut()
@@ -466,26 +466,6 @@ where
         })
         .reduce(|| 0.0, f64::max)
 }
-
-/// The fewest items a parallel loop over `list`'s chunks or particles
-/// hands one thread: `fine`, or all of them below `ONE_THREAD_PAIRS`
-/// listed pairs, where the whole step stays on one thread.
-pub fn min_len(list: &VerletList, fine: usize) -> usize {
-    if list.partners().len() < ONE_THREAD_PAIRS {
-        usize::MAX
-    } else {
-        fine
-    }
-}
-
-/// Below this many listed pairs a step runs on one thread: a step then
-/// takes a fraction of a millisecond, and handing its dozen loops to a
-/// second thread and back costs about what the thread saves. On the
-/// 2-core machine of the `vv bench` figures (median of 12 paired runs),
-/// the Poiseuille channel's 1,216 particles (about 12,000 pairs) stepped
-/// 18 % faster on one thread than on two, the dam break's 4,898 (47,000
-/// pairs) as fast, its 16,178 (157,000 pairs) 5–15 % slower.
-const ONE_THREAD_PAIRS: usize = 65_536;
 
 /// What an accumulator adds.
 trait Sum {
@@ -731,7 +711,7 @@ mod tests {
         let mut list = VerletList::new(Kernel::SUPPORT * h, 0.2 * h);
         list.refresh(&cloud.x[..cloud.fluid], &cloud.x[cloud.fluid..], &domain);
         assert_eq!(
-            min_len(&list, 1),
+            list.min_len(1),
             1,
             "{} pairs stay on one thread",
             list.partners().len()

@@ -27,8 +27,8 @@
 
 use super::eos::Eos;
 use super::kernel::{Dimension, Kernel};
-use super::neighbours::{Domain, VerletList};
-use super::operators::{Body, Sweep, Terms, min_len};
+use super::neighbours::{Domain, PARALLEL_MIN, VerletList};
+use super::operators::{Body, Sweep, Terms};
 use super::walls::{FluidField, Sample, WallState, Walls};
 use rayon::prelude::*;
 use thiserror::Error;
@@ -298,7 +298,7 @@ impl Fluid {
             .par_iter_mut()
             .zip(&mut b.pressure)
             .zip(&order[..fluid])
-            .with_min_len(min_len(list, PARALLEL_MIN))
+            .with_min_len(list.min_len(PARALLEL_MIN))
             .map(|((body, p), &i)| {
                 let density = state.density[i];
                 *p = self.eos.pressure(density, 0.0).max(floor);
@@ -328,7 +328,7 @@ impl Fluid {
             .zip(&mut b.walls)
             .zip(&mut b.mirrored)
             .enumerate()
-            .with_min_len(min_len(list, PARALLEL_MIN))
+            .with_min_len(list.min_len(PARALLEL_MIN))
             .for_each(|(w, ((body, wall), mirrored))| {
                 let i = order[fluid + w] - fluid;
                 let (position, velocity) = (head(&walls.position[i]), head(&walls.velocity[i]));
@@ -536,7 +536,7 @@ impl Fluid {
         b.bodies[..list.fluid()]
             .par_iter_mut()
             .zip(&b.acceleration)
-            .with_min_len(min_len(list, PARALLEL_MIN))
+            .with_min_len(list.min_len(PARALLEL_MIN))
             .for_each(|(body, acc)| {
                 for (v, a) in body.velocity.iter_mut().zip(acc) {
                     *v += dt * a;
@@ -558,7 +558,7 @@ impl Fluid {
             .zip(place)
             .zip(&state.id)
             .enumerate()
-            .with_min_len(min_len(list, PARALLEL_MIN))
+            .with_min_len(list.min_len(PARALLEL_MIN))
             .filter_map(|(i, ((((x, v), rho), &k), &id))| {
                 *v = padded(&b.bodies[k].velocity);
                 for a in 0..3 {
@@ -579,7 +579,7 @@ impl Fluid {
             .position
             .par_iter_mut()
             .zip(&walls.velocity)
-            .with_min_len(min_len(list, PARALLEL_MIN))
+            .with_min_len(list.min_len(PARALLEL_MIN))
             .for_each(|(x, v)| {
                 for a in 0..3 {
                     x[a] += dt * v[a];
@@ -590,11 +590,6 @@ impl Fluid {
         Ok(dt)
     }
 }
-
-/// The fewest particles a parallel loop of a large step hands one thread:
-/// below a few thousand, handing work to another thread costs more than it
-/// saves.
-const PARALLEL_MIN: usize = 1024;
 
 #[cfg(test)]
 mod tests {
