@@ -144,3 +144,84 @@ fn bench_times_both_codes_on_the_same_particles() {
         );
     }
 }
+
+/// `vv run --bench` on Poiseuille sets each code's error beside its solve
+/// time for the whole run. Our walls mirror the velocity and LAMMPS's
+/// slip, so our coarsest level (N = 8) is already more accurate than
+/// LAMMPS's finest (N = 32), and the report meets LAMMPS's N = 32 with our
+/// N = 8, at the ratio of those runs' times: each the bench's median solve
+/// for its 200 steps, scaled to the run's steps. The ratio's cell is
+/// rounded to three digits, hence 0.5 %.
+#[test]
+fn the_report_compares_the_codes_at_equal_accuracy() {
+    if !lammps() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let run = vv(&[
+        "run",
+        "cases/sph/poiseuille.toml",
+        "--bench",
+        "--repetitions",
+        "1",
+        "--out",
+        out,
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let results = json(&dir.path().join("results.json"));
+    let case = &results["cases"][0];
+    let study = case["studies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["name"] == "ours and LAMMPS against the series")
+        .unwrap();
+    let level = |label: &str| {
+        study["levels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["label"] == label)
+            .unwrap()
+    };
+    let error = |label: &str, code: &str| level(label)["errors"][code].as_f64().unwrap();
+    assert!(
+        error("8", "ours") < error("32", "LAMMPS"),
+        "ours at N = 8 against LAMMPS at N = 32: {study:#}"
+    );
+    let run_time = |label: &str, side: &str| {
+        let timed = case["bench"]["levels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["label"] == label)
+            .unwrap();
+        let steps = level(label)["effort"]["iterations"].as_f64().unwrap();
+        timed[side]["solve_s"].as_f64().unwrap() * steps / timed["steps"].as_f64().unwrap()
+    };
+    let expected = run_time("32", "theirs") / run_time("8", "ours");
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    let row = report
+        .lines()
+        .skip_while(|l| !l.starts_with("**Work and precision against LAMMPS**"))
+        .find(|l| l.starts_with("| 32 |"))
+        .unwrap_or_else(|| panic!("no row for LAMMPS's N = 32: {report}"));
+    let cells: Vec<&str> = row.trim_matches('|').split('|').map(str::trim).collect();
+    assert_eq!(cells[3], "8", "our cheapest level as accurate: {row}");
+    let ratio: f64 = cells[6].trim_end_matches('×').parse().unwrap();
+    assert!(
+        (ratio / expected - 1.0).abs() < 5e-3,
+        "{ratio} against {expected}: {row}"
+    );
+    for ext in ["svg", "png"] {
+        let figure = dir
+            .path()
+            .join(format!("figures/sph-poiseuille-work-precision.{ext}"));
+        assert!(figure.is_file(), "{}", figure.display());
+    }
+}

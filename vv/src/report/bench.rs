@@ -110,7 +110,7 @@ fn spread(ratios: &[f64], f: impl Fn(f64) -> f64) -> String {
 }
 
 /// The smallest and the largest of positive `values`.
-fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(super) fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
     })

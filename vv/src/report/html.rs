@@ -174,6 +174,10 @@ fn case_section(
             figure_block(page, &super::bench::bench_stem(&case.name), dir)?;
         }
     }
+    if let Some(w) = super::work_precision::WorkPrecision::of(case) {
+        super::work_precision::html(page, &w);
+        figure_block(page, &super::work_precision::stem(&case.name), dir)?;
+    }
     artifact_links(page, case, figures);
     page.push_str("</section>\n");
     Ok(())

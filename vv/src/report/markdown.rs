@@ -181,6 +181,9 @@ pub fn write_markdown(run: &RunResults, dir: &Path) -> Result<(), ReportError> {
         if let Some(b) = &case.bench {
             super::bench::bench_markdown(&mut out, &case.name, b);
         }
+        if let Some(w) = super::work_precision::WorkPrecision::of(case) {
+            super::work_precision::markdown(&mut out, &case.name, &w);
+        }
     }
     credibility_markdown(&mut out, &run.credibility);
     write_atomic(&dir.join("report.md"), out.as_bytes())

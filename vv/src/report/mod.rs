@@ -10,6 +10,9 @@
 //!   for notebooks and cross-run diffs ([`write_parquet`]),
 //! - `figures/<case>-cdf-<quantity>.svg|png`: the CDFs of each validation
 //!   comparison with the area between them shaded ([`cdf_plot`]),
+//! - `figures/<case>-work-precision.svg|png`: each code's error against
+//!   its solve time, where a case's study judged both codes and `--bench`
+//!   timed them (`work_precision`),
 //! - `index.html`: a self-contained page with every case, verdict, table
 //!   and figure, and the credibility assessments ([`write_index`]),
 //! - `report.md`: the same as Markdown ([`write_markdown`]).
@@ -25,6 +28,7 @@ mod html;
 mod markdown;
 mod plot;
 mod tables;
+mod work_precision;
 
 #[cfg(test)]
 mod tests;
@@ -132,6 +136,19 @@ pub fn render(run: &RunResults, dir: &Path) -> Result<Vec<Artifact>, ReportError
             );
             artifacts.extend(figure_artifacts(svg, png, &what));
         }
+    }
+    for case in &run.cases {
+        let Some(w) = work_precision::WorkPrecision::of(case) else {
+            continue;
+        };
+        let stem = work_precision::stem(&case.name);
+        let (svg, png) = (format!("figures/{stem}.svg"), format!("figures/{stem}.png"));
+        work_precision::plot(&w, &dir.join(&svg), &dir.join(&png))?;
+        let what = format!(
+            "error against solve time, vv and {}, case '{}'",
+            w.code, case.name
+        );
+        artifacts.extend(figure_artifacts(svg, png, &what));
     }
     artifacts.extend(write_parquet(run, dir)?);
     write_index(run, dir)?;
