@@ -482,6 +482,26 @@ impl Fluid {
         }
     }
 
+    /// Brings the state's Verlet list up to date, as each step does first:
+    /// rebuilt (and the fluid put in its cell order) once some particle has
+    /// moved half the skin, or for a new support. Called before a run, it
+    /// takes the first build out of the first step, as LAMMPS's `setup`
+    /// builds its lists before its loop.
+    pub fn refresh_neighbours(&self, state: &mut State) {
+        let support = Kernel::SUPPORT * self.smoothing_length;
+        if state.neighbour_list.radius() != support {
+            state.neighbour_list = VerletList::new(support, self.skin());
+        }
+        let rebuilt =
+            state
+                .neighbour_list
+                .refresh(&state.position, &state.walls.position, &self.domain);
+        if rebuilt {
+            let order = state.neighbour_list.renumber_fluid();
+            state.reorder_fluid(&order);
+        }
+    }
+
     /// Advances `state` by one step of at most `max_dt`; returns the step
     /// taken [s]. `step` numbers it in errors.
     pub fn step(&self, step: usize, state: &mut State, max_dt: f64) -> Result<f64, SphError> {
@@ -515,18 +535,7 @@ impl Fluid {
             .all(|&len| len == n),
             "an SPH state needs one position, velocity, density, mass and id per fluid particle"
         );
-        let support = Kernel::SUPPORT * self.smoothing_length;
-        if state.neighbour_list.radius() != support {
-            state.neighbour_list = VerletList::new(support, self.skin());
-        }
-        let rebuilt =
-            state
-                .neighbour_list
-                .refresh(&state.position, &state.walls.position, &self.domain);
-        if rebuilt {
-            let order = state.neighbour_list.renumber_fluid();
-            state.reorder_fluid(&order);
-        }
+        self.refresh_neighbours(state);
         let mut b = Buffers::<D>::take(&mut state.workspace);
         let list = &state.neighbour_list;
         let terms = self.terms::<D>();
@@ -772,6 +781,46 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&s| s), "ids {:?}", state.id);
+    }
+
+    /// Refreshing the list before the first step does that step's build:
+    /// the step then finds the list current (one build in all) and gives
+    /// the same state, bit for bit, as a step that built the list itself.
+    /// On a shuffled lattice the build also reorders the fluid, which the
+    /// refresh must do as the step would.
+    #[test]
+    fn a_refresh_before_the_first_step_is_the_build_that_step_would_do() {
+        let n = 12;
+        let spacing = 1.0 / n as f64;
+        let position: Vec<[f64; 3]> = (0..n * n)
+            .map(|k| (5 * k) % (n * n))
+            .map(|p| {
+                let (i, j) = (p % n, p / n);
+                [(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, 0.0]
+            })
+            .collect();
+        let count = position.len();
+        let fluid = still_water(1.3 * spacing, [true, true, false]);
+        let velocity = (0..count)
+            .map(|k| [1e-3 * (k % 7) as f64, -1e-3 * (k % 5) as f64, 0.0])
+            .collect();
+        let start = State::new(
+            position,
+            velocity,
+            vec![1000.0; count],
+            vec![1.0; count],
+            Walls::default(),
+        );
+        let (mut built, mut refreshed) = (start.clone(), start);
+        fluid.step(1, &mut built, 1e-3).unwrap();
+        fluid.refresh_neighbours(&mut refreshed);
+        assert_eq!(refreshed.neighbour_list.builds, 1);
+        fluid.step(1, &mut refreshed, 1e-3).unwrap();
+        assert_eq!(refreshed.neighbour_list.builds, 1, "the step rebuilt");
+        assert_eq!(refreshed.id, built.id);
+        assert_eq!(refreshed.position, built.position);
+        assert_eq!(refreshed.velocity, built.velocity);
+        assert_eq!(refreshed.density, built.density);
     }
 
     /// A non-finite velocity, a density far from ρ0, or a particle leaving

@@ -322,13 +322,17 @@ pub fn march(
 }
 
 /// Runs `steps` steps of at most `dt` from `state`, for the side-by-side
-/// bench; returns the wall time of the steps alone.
+/// bench; returns the wall time of the steps alone. The first neighbour
+/// list is built before the clock starts, as LAMMPS builds its lists in
+/// `setup`, outside the "Loop time" its side reports; the rebuilds during
+/// the steps are timed on both sides.
 pub fn bench_steps(
     fluid: &Fluid,
     state: &mut State,
     steps: usize,
     dt: f64,
 ) -> Result<f64, SphError> {
+    fluid.refresh_neighbours(state);
     let start = Instant::now();
     for k in 1..=steps {
         fluid.step(k, state, dt)?;
