@@ -735,6 +735,20 @@ mod tests {
         }
     }
 
+    /// An n × n lattice of the unit square visited in a scrambled order
+    /// (k → 5k mod n²), and its spacing.
+    fn shuffled_lattice(n: usize) -> (Vec<[f64; 3]>, f64) {
+        let spacing = 1.0 / n as f64;
+        let position = (0..n * n)
+            .map(|k| (5 * k) % (n * n))
+            .map(|p| {
+                let (i, j) = (p % n, p / n);
+                [(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, 0.0]
+            })
+            .collect();
+        (position, spacing)
+    }
+
     /// A step moves the fluid into the neighbour list's cell order and
     /// each particle's numbers go with it: on a shuffled periodic lattice,
     /// one step of 1e-9 s later every particle, found by its `id`, has its
@@ -744,16 +758,7 @@ mod tests {
     /// did change (else the test would say nothing).
     #[test]
     fn a_step_reorders_the_fluid_with_its_numbers() {
-        let n = 12;
-        let spacing = 1.0 / n as f64;
-        // A lattice visited in a scrambled order: k → 5k mod n².
-        let position: Vec<[f64; 3]> = (0..n * n)
-            .map(|k| (5 * k) % (n * n))
-            .map(|p| {
-                let (i, j) = (p % n, p / n);
-                [(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, 0.0]
-            })
-            .collect();
+        let (position, spacing) = shuffled_lattice(12);
         let count = position.len();
         let mass: Vec<f64> = (0..count).map(|k| 1.0 + k as f64 * 1e-3).collect();
         let fluid = still_water(1.3 * spacing, [true, true, false]);
@@ -790,15 +795,7 @@ mod tests {
     /// refresh must do as the step would.
     #[test]
     fn a_refresh_before_the_first_step_is_the_build_that_step_would_do() {
-        let n = 12;
-        let spacing = 1.0 / n as f64;
-        let position: Vec<[f64; 3]> = (0..n * n)
-            .map(|k| (5 * k) % (n * n))
-            .map(|p| {
-                let (i, j) = (p % n, p / n);
-                [(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, 0.0]
-            })
-            .collect();
+        let (position, spacing) = shuffled_lattice(12);
         let count = position.len();
         let fluid = still_water(1.3 * spacing, [true, true, false]);
         let velocity = (0..count)

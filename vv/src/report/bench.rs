@@ -5,7 +5,7 @@
 //! mesh tends to k ≈ 2).
 
 use super::html::{esc, sig};
-use super::plot::{FAMILY, PALETTE, legend, register_font};
+use super::plot::{FAMILY, PALETTE, legend, log_log_mesh, register_font};
 use super::{ReportError, file_safe, write_atomic, write_figure};
 use crate::bench::{Bench, BenchLevel, Timing};
 use crate::verification::convergence::least_squares_order;
@@ -290,41 +290,40 @@ impl Scaling<'_> {
                 (x0 / 1.5..x1 * 1.5).log_scale(),
                 (y0 / 2.0..y1 * 30.0).log_scale(),
             )?;
-        chart
-            .configure_mesh()
-            .x_desc("unknowns N")
-            .y_desc("time [s] (median)")
-            .x_label_formatter(&|&x| super::plot::tick_label(x))
-            .y_label_formatter(&|&y| super::plot::tick_label(y))
-            .label_style((FAMILY, 14))
-            .axis_desc_style((FAMILY, 16))
-            .light_line_style(TRANSPARENT)
-            .draw()?;
+        log_log_mesh(&mut chart, "unknowns N", "time [s] (median)")?;
         for (label, points, colour, ours) in series {
-            // vv solid with dots, the external code dashed with crosses.
-            let style = colour.stroke_width(2);
-            if ours {
-                chart
-                    .draw_series(LineSeries::new(points, style).point_size(4))?
-                    .label(label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-            } else {
-                chart
-                    .draw_series(DashedLineSeries::new(points.clone(), 6, 4, style))?
-                    .label(label)
-                    .legend(move |(x, y)| {
-                        plotters::element::DashedPathElement::new(
-                            vec![(x, y), (x + 24, y)],
-                            6,
-                            4,
-                            style,
-                        )
-                    });
-                chart.draw_series(points.into_iter().map(|p| Cross::new(p, 5, style)))?;
-            }
+            code_series(&mut chart, points, label, colour, ours)?;
         }
         legend(&mut chart)
     }
+}
+
+/// One code's series on a log-log chart, as every figure comparing two
+/// codes draws it: vv solid with dots, the other code dashed with
+/// crosses, each in the legend as `label`.
+pub(super) fn code_series<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>,
+    points: Vec<(f64, f64)>,
+    label: String,
+    colour: RGBColor,
+    ours: bool,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let style = colour.stroke_width(2);
+    if ours {
+        chart
+            .draw_series(LineSeries::new(points, style).point_size(4))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+    } else {
+        chart
+            .draw_series(DashedLineSeries::new(points.clone(), 6, 4, style))?
+            .label(label)
+            .legend(move |(x, y)| {
+                plotters::element::DashedPathElement::new(vec![(x, y), (x + 24, y)], 6, 4, style)
+            });
+        chart.draw_series(points.into_iter().map(|p| Cross::new(p, 5, style)))?;
+    }
+    Ok(())
 }
 
 /// `vv bench`'s own output: `bench.json`, `bench.md` and one scaling figure

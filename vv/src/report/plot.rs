@@ -198,16 +198,7 @@ impl Figure {
                 self.x_range.clone().log_scale(),
                 self.y_range.clone().log_scale(),
             )?;
-        chart
-            .configure_mesh()
-            .x_desc("h [m]")
-            .y_desc(&self.y_desc)
-            .x_label_formatter(&|&x| tick_label(x))
-            .y_label_formatter(&|&y| tick_label(y))
-            .label_style((FAMILY, 14))
-            .axis_desc_style((FAMILY, 16))
-            .light_line_style(TRANSPARENT)
-            .draw()?;
+        log_log_mesh(&mut chart, "h [m]", &self.y_desc)?;
         for (series, &colour) in self.series.iter().zip(PALETTE.iter().cycle()) {
             let line = colour.stroke_width(2);
             chart
@@ -226,6 +217,25 @@ impl Figure {
         }
         legend(&mut chart)
     }
+}
+
+/// The axes of a log-log figure: described, labelled at mantissas 1, 2
+/// and 5 (`tick_label`), without minor grid lines.
+pub(super) fn log_log_mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_label_formatter(&|&x| tick_label(x))
+        .y_label_formatter(&|&y| tick_label(y))
+        .label_style((FAMILY, 14))
+        .axis_desc_style((FAMILY, 16))
+        .light_line_style(TRANSPARENT)
+        .draw()
 }
 
 /// The legend every figure of the report draws: upper left, on a

@@ -14,9 +14,9 @@
 //! the ratio of the two times. A coarser run of ours than any we made
 //! might still reach that error, so the ratio is a lower bound.
 
-use super::bench::bounds;
+use super::bench::{bounds, code_series};
 use super::html::{esc, sig};
-use super::plot::{FAMILY, PALETTE, legend, register_font, tick_label};
+use super::plot::{FAMILY, PALETTE, legend, log_log_mesh, register_font};
 use super::{ReportError, file_safe, write_figure};
 use crate::results::CaseResult;
 use plotters::coord::Shift;
@@ -260,41 +260,17 @@ impl Diagram<'_> {
                 (x0 / 2.0..x1 * 2.0).log_scale(),
                 (y0 / 2.0..y1 * 20.0).log_scale(),
             )?;
-        chart
-            .configure_mesh()
-            .x_desc("solve time of the whole run [s]")
-            .y_desc(format!("error ({})", w.study))
-            .x_label_formatter(&|&x| tick_label(x))
-            .y_label_formatter(&|&y| tick_label(y))
-            .label_style((FAMILY, 14))
-            .axis_desc_style((FAMILY, 16))
-            .light_line_style(TRANSPARENT)
-            .draw()?;
+        log_log_mesh(
+            &mut chart,
+            "solve time of the whole run [s]",
+            &format!("error ({})", w.study),
+        )?;
         for (points, is_ours) in [(&ours, true), (&theirs, false)] {
             let colour = PALETTE[if is_ours { 0 } else { 1 }];
-            let style = colour.stroke_width(2);
             let line: Vec<(f64, f64)> = points.iter().map(|p| (p.0, p.1)).collect();
-            // vv solid with dots, the other code dashed with crosses, as in
-            // the scaling figure; each point named by its level.
-            if is_ours {
-                chart
-                    .draw_series(LineSeries::new(line, style).point_size(4))?
-                    .label("vv")
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-            } else {
-                chart
-                    .draw_series(DashedLineSeries::new(line.clone(), 6, 4, style))?
-                    .label(w.code.clone())
-                    .legend(move |(x, y)| {
-                        plotters::element::DashedPathElement::new(
-                            vec![(x, y), (x + 24, y)],
-                            6,
-                            4,
-                            style,
-                        )
-                    });
-                chart.draw_series(line.into_iter().map(|p| Cross::new(p, 5, style)))?;
-            }
+            let label = if is_ours { "vv".into() } else { w.code.clone() };
+            code_series(&mut chart, line, label, colour, is_ours)?;
+            // Each point named by its level.
             chart.draw_series(points.iter().map(|&(t, e, label)| {
                 EmptyElement::at((t, e))
                     + Text::new(
