@@ -26,13 +26,21 @@ use std::path::Path;
 /// The study's error key for our code.
 const OURS: &str = "ours";
 
-/// One level as both codes ran it: its whole run's solve time [s] and the
-/// study's error, for each.
+/// One code's run of a level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Run {
+    /// Solve time of the whole run [s].
+    pub solve_s: f64,
+    /// The study's error.
+    pub error: f64,
+}
+
+/// One level as both codes ran it.
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct Point {
     pub label: String,
-    pub ours: (f64, f64),
-    pub theirs: (f64, f64),
+    pub ours: Run,
+    pub theirs: Run,
 }
 
 /// A case's levels, both codes timed and judged: the other code's name,
@@ -68,8 +76,14 @@ impl WorkPrecision {
                 };
                 Some(Point {
                     label: l.label.clone(),
-                    ours: (scale * timed.ours.solve_s, l.errors[OURS]),
-                    theirs: (scale * timed.theirs.solve_s, l.errors[code]),
+                    ours: Run {
+                        solve_s: scale * timed.ours.solve_s,
+                        error: l.errors[OURS],
+                    },
+                    theirs: Run {
+                        solve_s: scale * timed.theirs.solve_s,
+                        error: l.errors[code],
+                    },
                 })
             })
             .collect();
@@ -89,8 +103,8 @@ impl WorkPrecision {
                 let ours = self
                     .points
                     .iter()
-                    .filter(|o| o.ours.1 <= theirs.theirs.1)
-                    .min_by(|a, b| a.ours.0.total_cmp(&b.ours.0));
+                    .filter(|o| o.ours.error <= theirs.theirs.error)
+                    .min_by(|a, b| a.ours.solve_s.total_cmp(&b.ours.solve_s));
                 (theirs, ours)
             })
             .collect()
@@ -104,18 +118,18 @@ impl WorkPrecision {
         let at = format!(
             "{}'s error on its finest level ({} on {})",
             self.code,
-            sig(theirs.theirs.1, 3),
+            sig(theirs.theirs.error, 3),
             theirs.label
         );
         match ours {
             Some(o) => format!(
                 "At {at}, vv's level {} (error {}) took {} s of solve against {}'s {} s: {}× less time for an error no larger, a lower bound (a coarser run of vv might still reach that error).",
                 o.label,
-                sig(o.ours.1, 3),
-                sig(o.ours.0, 3),
+                sig(o.ours.error, 3),
+                sig(o.ours.solve_s, 3),
                 self.code,
-                sig(theirs.theirs.0, 3),
-                sig(theirs.theirs.0 / o.ours.0, 3)
+                sig(theirs.theirs.solve_s, 3),
+                sig(theirs.theirs.solve_s / o.ours.solve_s, 3)
             ),
             None => format!("None of vv's levels reached {at}."),
         }
@@ -123,7 +137,7 @@ impl WorkPrecision {
 
     fn intro(&self) -> String {
         format!(
-            "The errors of the study '{}' against each code's solve time for the whole run (the median time per step above, times the run's steps). {}",
+            "The errors of the study '{}' against each code's solve time for the whole run (the bench's median solve above, scaled from its steps to the run's). {}",
             self.study,
             self.headline()
         )
@@ -148,15 +162,15 @@ impl WorkPrecision {
             .map(|(theirs, ours)| {
                 let mut cells = vec![
                     theirs.label.clone(),
-                    sig(theirs.theirs.1, 4),
-                    sig(theirs.theirs.0, 3),
+                    sig(theirs.theirs.error, 4),
+                    sig(theirs.theirs.solve_s, 3),
                 ];
                 match ours {
                     Some(o) => cells.extend([
                         o.label.clone(),
-                        sig(o.ours.1, 4),
-                        sig(o.ours.0, 3),
-                        format!("{}×", sig(theirs.theirs.0 / o.ours.0, 3)),
+                        sig(o.ours.error, 4),
+                        sig(o.ours.solve_s, 3),
+                        format!("{}×", sig(theirs.theirs.solve_s / o.ours.solve_s, 3)),
                     ]),
                     None => cells.extend(["none".into(), "—".into(), "—".into(), "—".into()]),
                 }
@@ -238,8 +252,8 @@ impl Diagram<'_> {
             w.points
                 .iter()
                 .map(|p| {
-                    let (t, e) = if ours { p.ours } else { p.theirs };
-                    (t, e, p.label.as_str())
+                    let run = if ours { p.ours } else { p.theirs };
+                    (run.solve_s, run.error, p.label.as_str())
                 })
                 .filter(|&(t, e, _)| t > 0.0 && e > 0.0 && t.is_finite() && e.is_finite())
                 .collect()
@@ -377,8 +391,9 @@ mod tests {
             [(0.01, 0.02), (0.03, 0.05), (0.1, 0.2)],
         );
         let w = WorkPrecision::of(&c).expect("both codes timed and judged");
-        assert_eq!(w.points[0].ours, (0.02, 0.2));
-        assert_eq!(w.points[2].theirs, (1.6, 0.004));
+        let run = |solve_s, error| Run { solve_s, error };
+        assert_eq!(w.points[0].ours, run(0.02, 0.2));
+        assert_eq!(w.points[2].theirs, run(1.6, 0.004));
         let met: Vec<Option<&str>> = w
             .equal_accuracy()
             .iter()
