@@ -187,6 +187,9 @@ pub struct Study {
     pub gci: Vec<Gci>,
 }
 
+/// The key of our error in a study of two codes (`Level::errors`).
+pub const OURS: &str = "ours";
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Level {
     /// e.g. `"8x8x8"` or a mesh file name.
@@ -199,7 +202,10 @@ pub struct Level {
     pub dofs: usize,
     /// Error norms against the exact field, keyed by norm (`L2` [m], `H1` [1]
     /// seminorm, `energy` [J^(1/2)]), and relative errors [1] of the study
-    /// scalars whose exact value is known (`inner_hoop_stress`, …).
+    /// scalars whose exact value is known (`inner_hoop_stress`, …). A study
+    /// of two codes against one truth keys ours [`OURS`] and the other's by
+    /// its name (`ExternalCode::as_str`), which the report's work–precision
+    /// section reads.
     pub errors: BTreeMap<String, f64>,
     /// Scalars the case measures (SI units), keyed by name.
     pub scalars: BTreeMap<String, f64>,

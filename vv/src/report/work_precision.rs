@@ -2,7 +2,7 @@
 //! whole run, level by level, as in the precision–work diagrams of
 //! ODE-solver comparisons (Hairer, Nørsett & Wanner, Solving Ordinary
 //! Differential Equations I), for a case whose study holds both codes'
-//! errors (keyed `ours` and by the other code's name) and whose bench
+//! errors (keyed [`OURS`] and by the other code's name) and whose bench
 //! timed both codes on the same levels in one run.
 //!
 //! A run's solve time is the bench's median solve time scaled from the
@@ -18,13 +18,10 @@ use super::bench::{bounds, code_series};
 use super::html::{esc, sig};
 use super::plot::{FAMILY, PALETTE, legend, log_log_mesh, register_font};
 use super::{ReportError, file_safe, write_figure};
-use crate::results::CaseResult;
+use crate::results::{CaseResult, OURS};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
-
-/// The study's error key for our code.
-const OURS: &str = "ours";
 
 /// One code's run of a level.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -329,7 +326,7 @@ mod tests {
                 elements: 0,
                 dofs: 10,
                 errors: BTreeMap::from([
-                    ("ours".to_string(), errors[k].0),
+                    (OURS.to_string(), errors[k].0),
                     ("LAMMPS".to_string(), errors[k].1),
                 ]),
                 scalars: BTreeMap::new(),

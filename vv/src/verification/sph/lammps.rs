@@ -21,7 +21,7 @@ use super::channel::{Setup as ChannelSetup, Solved as ChannelSolved};
 use crate::case::{Case, ExternalCode};
 use crate::compare::Measured;
 use crate::external::Provenance;
-use crate::results::{Level, Plot, Study};
+use crate::results::{Level, OURS, Plot, Study};
 use crate::verification::fields::{measured, record_order};
 use serde::Deserialize;
 use serde_json::json;
@@ -182,8 +182,8 @@ impl Outputs {
                 elements: 0,
                 dofs: s.particles,
                 errors: BTreeMap::from([
-                    ("ours".to_string(), ours),
-                    ("LAMMPS".to_string(), lammps),
+                    (OURS.to_string(), ours),
+                    (ExternalCode::Lammps.as_str().to_string(), lammps),
                 ]),
                 scalars: BTreeMap::from([
                     (
@@ -205,7 +205,10 @@ impl Outputs {
         let h: Vec<f64> = levels.iter().map(|l| l.h).collect();
         let mut orders = Vec::new();
         if levels.len() >= 2 {
-            let e: Vec<f64> = levels.iter().map(|l| l.errors["LAMMPS"]).collect();
+            let e: Vec<f64> = levels
+                .iter()
+                .map(|l| l.errors[ExternalCode::Lammps.as_str()])
+                .collect();
             // LAMMPS's walls slip: first order (see the module header).
             orders.push(record_order(m, "lammps.profile", 1.0, &h, &e)?);
         }

@@ -1,62 +1,19 @@
 //! The cost of an SPH step grows as the particle count N, as the cell
 //! lists promise (a bounded number of neighbours each, every loop of the
-//! step one pass over particles or pairs): timed here on N = 10⁴ and
-//! N = 16·10⁴, alone in its test binary so that no other test shares the
-//! cores.
+//! step one pass over particles or pairs): timed here on the criterion
+//! benchmarks' shear wave at N = 10⁴ and N = 16·10⁴, alone in its test
+//! binary so that no other test shares the cores.
 
+mod common;
+
+use common::shear_wave;
 use std::time::Instant;
-use tavi_solver::sph::eos::Eos;
-use tavi_solver::sph::kernel::{Dimension, Kernel};
-use tavi_solver::sph::neighbours::Domain;
-use tavi_solver::sph::walls::Walls;
-use tavi_solver::sph::wcsph::{Fluid, State};
-
-/// Still water on an n × n periodic lattice of the unit square.
-fn still_lattice(n: usize) -> (Fluid, State) {
-    let (rho0, spacing) = (1000.0, 1.0 / n as f64);
-    let fluid = Fluid {
-        eos: Eos::Tait {
-            density: rho0,
-            sound_speed: 0.1,
-            exponent: 7.0,
-            background: 0.0,
-        },
-        viscosity: 1.0,
-        artificial_viscosity: 0.1,
-        density_diffusion: 0.1,
-        free_surface: false,
-        kernel: Kernel::CubicSpline,
-        dimension: Dimension::Two,
-        smoothing_length: 1.3 * spacing,
-        domain: Domain {
-            origin: [0.0; 3],
-            lengths: [1.0, 1.0, 1.0],
-            periodic: [true, true, false],
-        },
-        body_force: [0.0; 3],
-    };
-    let position: Vec<[f64; 3]> = (0..n * n)
-        .map(|p| {
-            let (i, j) = (p % n, p / n);
-            [(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, 0.0]
-        })
-        .collect();
-    let count = position.len();
-    let state = State::new(
-        position,
-        vec![[0.0; 3]; count],
-        vec![rho0; count],
-        vec![rho0 * spacing * spacing; count],
-        Walls::default(),
-    );
-    (fluid, state)
-}
 
 /// The least time of one step [s] over `repetitions` runs of `steps`
 /// steps each, after one step that builds the list and the buffers: the
 /// least, since a shared machine only ever adds time.
 fn step_time(n: usize, steps: usize, repetitions: usize) -> f64 {
-    let (fluid, mut state) = still_lattice(n);
+    let (fluid, mut state) = shear_wave(n);
     fluid
         .step(1, &mut state, f64::INFINITY)
         .expect("a stable step");
@@ -75,7 +32,7 @@ fn step_time(n: usize, steps: usize, repetitions: usize) -> f64 {
 }
 
 /// From N = 10⁴ to 16·10⁴ the step's time grows as N^k with k between
-/// 0.7 and 1.4 (0.97 to 1.08 observed, on one thread and on two).
+/// 0.7 and 1.4 (1.02 to 1.09 observed, on one thread and on two).
 /// Linear cost gives k = 1, a little more where the larger lists leave
 /// the cache; an O(N log N) step would give about 1.1, which the band
 /// admits, and one that scans all pairs (k = 2) or does O(N^1.5) work
