@@ -157,10 +157,9 @@ impl Radial {
     /// `factor` on four lanes (AVX2), operation for operation.
     ///
     /// # Safety
-    /// The processor must have AVX2, AVX-512F and AVX-512VL (`lanes`
-    /// checks before it calls).
+    /// The processor must have AVX2 (`lanes` checks before it calls).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    #[target_feature(enable = "avx2")]
     pub fn factors4(
         &self,
         r: std::arch::x86_64::__m256d,

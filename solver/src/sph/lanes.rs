@@ -1,8 +1,8 @@
 //! The sweeps of `operators` in the plane, four pairs at a time in AVX2
-//! vectors: a step spends most of its time here. The code is compiled
-//! with AVX-512's 32 vector registers as well (AVX-512F and VL), which
-//! keep the sixteen-odd live vectors of a pair term out of memory; a
-//! processor without them takes the pair-by-pair sweep.
+//! vectors: a step spends most of its time here. They ask for AVX2 alone,
+//! which the x86-64 processors of the last decade have, AMD's Zen among
+//! them (which lack AVX-512); on a processor without it the sweep goes
+//! pair by pair.
 //!
 //! A place's partners are taken four by four: their bodies (eight
 //! numbers each, `Body<2>`) come in as two vectors apiece and are
@@ -68,7 +68,7 @@ mod avx2 {
     use crate::sph::operators::Terms;
     use std::arch::x86_64::*;
 
-    /// A sweep in the plane on a processor with AVX2 and AVX-512F/VL.
+    /// A sweep in the plane on a processor with AVX2.
     pub struct Plane<'a> {
         sweep: Sweep<'a, 2>,
     }
@@ -76,7 +76,7 @@ mod avx2 {
     impl<'a> Plane<'a> {
         pub fn of<const D: usize>(sweep: &Sweep<'a, D>) -> Option<Self> {
             use std::arch::is_x86_feature_detected as has;
-            if D != 2 || !(has!("avx2") && has!("avx512f") && has!("avx512vl")) {
+            if D != 2 || !has!("avx2") {
                 return None;
             }
             // SAFETY: D = 2, so each pair of types is the same.
@@ -111,7 +111,7 @@ mod avx2 {
 
     /// The rows of a 4 × 4 block as its columns.
     #[inline]
-    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    #[target_feature(enable = "avx2")]
     fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
         let t0 = _mm256_unpacklo_pd(r[0], r[1]);
         let t1 = _mm256_unpackhi_pd(r[0], r[1]);
@@ -127,7 +127,7 @@ mod avx2 {
 
     /// The bodies of places `j`.
     #[inline]
-    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    #[target_feature(enable = "avx2")]
     fn load(bodies: &[Body<2>], j: [usize; 4]) -> Four {
         let rows = j.map(|j| {
             let b: *const f64 = (&bodies[j] as *const Body<2>).cast();
@@ -148,7 +148,7 @@ mod avx2 {
 
     /// The lanes of a vector.
     #[inline]
-    #[target_feature(enable = "avx2,avx512f,avx512vl")]
+    #[target_feature(enable = "avx2")]
     fn lanes(v: __m256d) -> [f64; 4] {
         let mut out = [0.0; 4];
         // SAFETY: four f64 into four f64.
@@ -159,7 +159,7 @@ mod avx2 {
     impl Plane<'_> {
         /// x_i − x_j on four lanes, minimum image as `Image::wrap`.
         #[inline]
-        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        #[target_feature(enable = "avx2")]
         fn separation(&self, i: &Body<2>, j: &Four) -> [__m256d; 2] {
             let image = &self.sweep.terms.image;
             std::array::from_fn(|a| {
@@ -177,7 +177,7 @@ mod avx2 {
         /// `Terms::momentum_pair` on four partners whose laminar velocity
         /// is `viscous`: the forces by axis and the factors.
         #[inline]
-        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        #[target_feature(enable = "avx2")]
         fn momentum_four(
             &self,
             i: &Body<2>,
@@ -226,7 +226,7 @@ mod avx2 {
         }
 
         /// `Sweep::momentum_chunk`, four partners at a time.
-        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        #[target_feature(enable = "avx2")]
         pub fn momentum(&self, c: &Chunk, acc: &mut [[f64; 2]], factors: &mut [[f64; 2]]) {
             let (list, bodies) = (self.sweep.list, self.sweep.bodies);
             let (start, base, fluid) = (
@@ -295,7 +295,7 @@ mod avx2 {
         /// `Terms::continuity_pair` on four partners with their factors
         /// (four [f, shrunk] pairs from `factors`), and the factors.
         #[inline]
-        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        #[target_feature(enable = "avx2")]
         fn continuity_four(
             &self,
             i: &Body<2>,
@@ -323,7 +323,7 @@ mod avx2 {
         }
 
         /// `Sweep::density_chunk`, four partners at a time.
-        #[target_feature(enable = "avx2,avx512f,avx512vl")]
+        #[target_feature(enable = "avx2")]
         pub fn density(&self, c: &Chunk, acc: &mut [f64], factors: &[[f64; 2]]) {
             let (list, bodies, terms) = (self.sweep.list, self.sweep.bodies, self.sweep.terms);
             let (start, base) = (c.owners.start, list.slots(c.owners.clone()).start);

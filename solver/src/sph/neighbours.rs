@@ -255,12 +255,15 @@ pub const CHUNKS: usize = 16;
 
 /// Below this many listed pairs a step runs on one thread: a step then
 /// takes a fraction of a millisecond, and handing its dozen loops to a
-/// second thread and back costs about what the thread saves. On the
-/// 2-core machine of the `vv bench` figures (median of 12 paired runs),
-/// the Poiseuille channel's 1,216 particles (about 12,000 pairs) stepped
-/// 18 % faster on one thread than on two, the dam break's 4,898 (47,000
-/// pairs) as fast, its 16,178 (157,000 pairs) 5–15 % slower.
-const ONE_THREAD_PAIRS: usize = 65_536;
+/// second thread and back costs about what the thread saves. On a 2-core
+/// AVX-512 machine (median of 12 paired runs) the Poiseuille channel's
+/// 1,216 particles (about 14,000 pairs) stepped 18 % faster on one thread
+/// than on two, the dam break's 4,898 (55,000 pairs) as fast, its 16,178
+/// (157,000 pairs) 5–15 % slower. On a 2-core AMD Zen machine (5 paired
+/// runs each) the channel and the dam break's 1,658 particles (about
+/// 15,000 pairs) stepped as fast on one as on two, and the 4,898 1.4
+/// times as fast on two: the bound lies between.
+const ONE_THREAD_PAIRS: usize = 32_768;
 
 /// The fewest particles a parallel loop of a large step hands one thread:
 /// below a few thousand, handing work to another thread costs more than it

@@ -701,6 +701,33 @@ mod tests {
         }
     }
 
+    /// The lanes take the sweeps wherever the processor has AVX2, and
+    /// nowhere else: a check on the features they ask for that any other
+    /// processor would fail (as it once failed every processor without
+    /// AVX-512, which then went pair by pair at 0.8 times the speed).
+    #[test]
+    fn the_lanes_run_wherever_the_processor_has_avx2() {
+        let (cloud, domain, h) = disordered();
+        let mut list = VerletList::new(Kernel::SUPPORT * h, 0.2 * h);
+        list.refresh(&cloud.x[..cloud.fluid], &cloud.x[cloud.fluid..], &domain);
+        let (bodies, mirrored) = cloud.bodies(&list);
+        let terms = terms(h, &domain, [1.0, 0.2, 0.1, 10.0]);
+        let sweep = Sweep::new(&bodies, &mirrored, &list, &terms);
+        let c = &list.chunks()[0];
+        let mut acc = vec![[0.0; 2]; c.end - c.owners.start];
+        let mut factors = vec![[0.0; 2]; list.slots(c.owners.clone()).len()];
+        let ran = super::super::lanes::momentum(&sweep, c, &mut acc, &mut factors);
+        #[cfg(target_arch = "x86_64")]
+        let expected = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let expected = false;
+        assert_eq!(ran, expected);
+        assert!(
+            !ran || acc.iter().flatten().any(|&a| a != 0.0),
+            "the lanes summed nothing"
+        );
+    }
+
     /// The sweeps give the same numbers, bit for bit, on one thread and on
     /// two: on 100 × 100 particles (about 130,000 listed pairs, above the
     /// size a step keeps on one thread), the chunks' sums are gathered in
