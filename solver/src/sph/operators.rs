@@ -604,10 +604,7 @@ mod tests {
 
     /// A periodic square lattice of n × n particles of spacing Δ = L/n.
     fn lattice(n: usize, length: f64) -> (Vec<[f64; 3]>, Domain) {
-        let d = length / n as f64;
-        let x = (0..n * n)
-            .map(|k| [((k % n) as f64 + 0.5) * d, ((k / n) as f64 + 0.5) * d, 0.0])
-            .collect();
+        let x = crate::sph::lattice::cell_centres([0.0; 2], [n, n], length / n as f64);
         let domain = Domain {
             origin: [0.0; 3],
             lengths: [length, length, 1.0],

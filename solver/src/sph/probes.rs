@@ -69,6 +69,7 @@ mod tests {
     use super::*;
     use crate::sph::eos::Eos;
     use crate::sph::kernel::Dimension;
+    use crate::sph::lattice::cell_centres;
     use crate::sph::neighbours::Domain;
     use crate::sph::walls::Walls;
     use approx::assert_relative_eq;
@@ -80,15 +81,7 @@ mod tests {
     #[test]
     fn probes_interpolate_linear_fields_on_a_lattice() {
         let (n, spacing) = (20usize, 0.05);
-        let position: Vec<[f64; 3]> = (0..n * n)
-            .map(|k| {
-                [
-                    ((k % n) as f64 + 0.5) * spacing,
-                    ((k / n) as f64 + 0.5) * spacing,
-                    0.0,
-                ]
-            })
-            .collect();
+        let position = cell_centres([0.0; 2], [n, n], spacing);
         let fluid = Fluid {
             eos: Eos::Tait {
                 density: 1000.0,

@@ -116,6 +116,7 @@ impl FluidField<'_> {
 mod tests {
     use super::*;
     use crate::sph::kernel::{Dimension, Kernel};
+    use crate::sph::lattice::cell_centres;
     use crate::sph::neighbours::{Domain, neighbours};
     use approx::assert_relative_eq;
 
@@ -133,22 +134,9 @@ mod tests {
             exponent: 7.0,
             background: 0.0,
         };
-        let mut x = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                x.push([(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, 0.0]);
-            }
-        }
+        let mut x = cell_centres([0.0; 2], [n, n], spacing);
         let fluid = x.len();
-        for layer in 0..3 {
-            for i in 0..n {
-                x.push([
-                    (i as f64 + 0.5) * spacing,
-                    -(layer as f64 + 0.5) * spacing,
-                    0.0,
-                ]);
-            }
-        }
+        x.extend(cell_centres([0.0, -3.0 * spacing], [n, 3], spacing));
         let h = 1.3 * spacing;
         let domain = Domain {
             origin: [0.0, -0.05, 0.0],

@@ -739,13 +739,8 @@ mod tests {
     /// (k → 5k mod n²), and its spacing.
     fn shuffled_lattice(n: usize) -> (Vec<[f64; 3]>, f64) {
         let spacing = 1.0 / n as f64;
-        let position = (0..n * n)
-            .map(|k| (5 * k) % (n * n))
-            .map(|p| {
-                let (i, j) = (p % n, p / n);
-                [(i as f64 + 0.5) * spacing, (j as f64 + 0.5) * spacing, 0.0]
-            })
-            .collect();
+        let lattice = crate::sph::lattice::cell_centres([0.0; 2], [n, n], spacing);
+        let position = (0..n * n).map(|k| lattice[(5 * k) % (n * n)]).collect();
         (position, spacing)
     }
 

@@ -4,6 +4,7 @@
 
 use tavi_solver::sph::eos::Eos;
 use tavi_solver::sph::kernel::{Dimension, Kernel};
+use tavi_solver::sph::lattice::cell_centres;
 use tavi_solver::sph::neighbours::Domain;
 use tavi_solver::sph::walls::Walls;
 use tavi_solver::sph::wcsph::{Fluid, State};
@@ -32,15 +33,7 @@ pub fn shear_wave(n: usize) -> (Fluid, State) {
         },
         body_force: [0.0; 3],
     };
-    let position: Vec<[f64; 3]> = (0..n * n)
-        .map(|p| {
-            [
-                ((p % n) as f64 + 0.5) * spacing,
-                ((p / n) as f64 + 0.5) * spacing,
-                0.0,
-            ]
-        })
-        .collect();
+    let position = cell_centres([0.0; 2], [n, n], spacing);
     let velocity = position
         .iter()
         .map(|x| [0.01 * (std::f64::consts::TAU * x[1]).sin(), 0.0, 0.0])

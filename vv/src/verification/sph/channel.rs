@@ -22,7 +22,7 @@
 //! against the series appear in one table, level by level.
 
 use super::{
-    FluidParams, Marched, Snapshot, WALL_LAYERS, fluid_params, lattice, march, walls, write_series,
+    FluidParams, Marched, Snapshot, WALL_LAYERS, fluid_params, march, walls, write_series,
 };
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
@@ -34,6 +34,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::path::Path;
+use tavi_solver::sph::lattice::cell_centres;
 use tavi_solver::sph::neighbours::Domain;
 use tavi_solver::sph::probes::sample;
 use tavi_solver::sph::wcsph::{Fluid, State};
@@ -196,8 +197,8 @@ impl Setup {
         let (l, d) = (self.width, self.spacing(n));
         let rho0 = self.fluid.density();
         let layers = WALL_LAYERS as f64 * d;
-        let below = lattice([0.0, -layers], [n, WALL_LAYERS], d);
-        let above = lattice([0.0, l], [n, WALL_LAYERS], d);
+        let below = cell_centres([0.0, -layers], [n, WALL_LAYERS], d);
+        let above = cell_centres([0.0, l], [n, WALL_LAYERS], d);
         let top_velocity = match self.drive {
             Drive::BodyForce(_) => 0.0,
             Drive::MovingWall(v) => v,
@@ -207,7 +208,7 @@ impl Setup {
         wall.position.extend(moving.position);
         wall.velocity.extend(moving.velocity);
         wall.mass.extend(moving.mass);
-        let position = lattice([0.0, 0.0], [n, n], d);
+        let position = cell_centres([0.0, 0.0], [n, n], d);
         let count = position.len();
         let state = super::fluid_state(position, vec![rho0; count], rho0, d, wall);
         let domain = Domain {

@@ -21,7 +21,7 @@
 //! is compared with the same measurements.
 
 use super::{
-    FluidParams, Marched, Snapshot, WALL_LAYERS, fluid_params, lattice, march, walls, write_series,
+    FluidParams, Marched, Snapshot, WALL_LAYERS, fluid_params, march, walls, write_series,
 };
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
@@ -32,6 +32,7 @@ use crate::verification::fields::{measured, own_table};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
+use tavi_solver::sph::lattice::cell_centres;
 use tavi_solver::sph::neighbours::Domain;
 use tavi_solver::sph::wcsph::{Fluid, State};
 use toml::Spanned;
@@ -163,14 +164,18 @@ impl Setup {
         let layers = WALL_LAYERS as f64 * d;
         let columns = (self.tank / d).round() as usize;
         let height = (3.0 * self.a / d).round() as usize;
-        let mut wall = lattice(
+        let mut wall = cell_centres(
             [-layers, -layers],
             [columns + 2 * WALL_LAYERS, WALL_LAYERS],
             d,
         );
-        wall.extend(lattice([-layers, 0.0], [WALL_LAYERS, height], d));
-        wall.extend(lattice([columns as f64 * d, 0.0], [WALL_LAYERS, height], d));
-        let position = lattice([0.0, 0.0], [n, 2 * n], d);
+        wall.extend(cell_centres([-layers, 0.0], [WALL_LAYERS, height], d));
+        wall.extend(cell_centres(
+            [columns as f64 * d, 0.0],
+            [WALL_LAYERS, height],
+            d,
+        ));
+        let position = cell_centres([0.0, 0.0], [n, 2 * n], d);
         let top = 2.0 * self.a;
         let density = position
             .iter()

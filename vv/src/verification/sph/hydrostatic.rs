@@ -16,7 +16,7 @@
 //! the largest speed over the run relative to the free-fall speed √(gH).
 
 use super::{
-    FluidParams, Marched, Snapshot, WALL_LAYERS, fluid_params, lattice, march, walls, write_series,
+    FluidParams, Marched, Snapshot, WALL_LAYERS, fluid_params, march, walls, write_series,
 };
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
@@ -28,6 +28,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 use tavi_solver::sph::kernel::Kernel;
+use tavi_solver::sph::lattice::cell_centres;
 use tavi_solver::sph::neighbours::Domain;
 use tavi_solver::sph::probes::{line, sample};
 use tavi_solver::sph::wcsph::{Fluid, State};
@@ -103,8 +104,8 @@ impl Setup {
         let columns = (self.width / d).round() as usize;
         let width = columns as f64 * d;
         let layers = WALL_LAYERS as f64 * d;
-        let floor = lattice([0.0, -layers], [columns, WALL_LAYERS], d);
-        let position = lattice([0.0, 0.0], [columns, n], d);
+        let floor = cell_centres([0.0, -layers], [columns, WALL_LAYERS], d);
+        let position = cell_centres([0.0, 0.0], [columns, n], d);
         let density = position
             .iter()
             .map(|x| self.fluid.eos.density(self.pressure(x[1])))

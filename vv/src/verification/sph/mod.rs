@@ -2,9 +2,9 @@
 //! analytic flows and experiment: channel flows from rest against their
 //! series (Poiseuille, Couette), a hydrostatic column, the collapse of a
 //! water column against Martin & Moyce (1952), and the Taylor–Green
-//! vortex. What they share: the `[fluid]` table, particle lattices and
-//! their walls, marching to output times with progress, and the particle
-//! snapshots they write for ParaView.
+//! vortex. What they share: the `[fluid]` table, the walls around their
+//! lattices (`tavi_solver::sph::lattice`), marching to output times with
+//! progress, and the particle snapshots they write for ParaView.
 
 pub mod channel;
 pub mod dam_break;
@@ -220,22 +220,6 @@ pub fn fluid_params(path: &Path, source: &str, file: &CaseFile) -> Result<FluidP
 
 /// Layers of wall particles behind a wall: the support 2h ≤ 3Δ.
 pub const WALL_LAYERS: usize = 3;
-
-/// Particles at the centres of `counts` square cells of edge `spacing`
-/// from `origin`, row after row (2-D, z = 0).
-pub fn lattice(origin: [f64; 2], counts: [usize; 2], spacing: f64) -> Vec<[f64; 3]> {
-    (0..counts[1])
-        .flat_map(|j| {
-            (0..counts[0]).map(move |i| {
-                [
-                    origin[0] + (i as f64 + 0.5) * spacing,
-                    origin[1] + (j as f64 + 0.5) * spacing,
-                    0.0,
-                ]
-            })
-        })
-        .collect()
-}
 
 /// A fluid at rest at density `density`, mass ρ0 Δ² per particle.
 pub fn fluid_state(

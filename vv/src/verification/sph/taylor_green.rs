@@ -49,7 +49,7 @@
 //! Mach number instead (0.11 % at c0 = 40U): it is the sound the weakly
 //! compressible flow carries.
 
-use super::{FluidParams, Marched, Snapshot, fluid_params, lattice, march, write_series};
+use super::{FluidParams, Marched, Snapshot, fluid_params, march, write_series};
 use crate::case::{Case, CaseError, CaseFile};
 use crate::compare::Measured;
 use crate::results::{Level, Plot, PlotSeries, SeriesStyle, Study};
@@ -60,6 +60,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::path::Path;
+use tavi_solver::sph::lattice::cell_centres;
 use tavi_solver::sph::neighbours::Domain;
 use tavi_solver::sph::walls::Walls;
 use tavi_solver::sph::wcsph::{Evaluation, Fluid, State};
@@ -172,7 +173,7 @@ impl Setup {
     /// particles along a side [Pa]: p_b − ρ0U²/2 where a particle sits at
     /// a vortex centre, a little above otherwise.
     pub fn lowest_pressure(&self, n: usize) -> f64 {
-        lattice([0.0, 0.0], [n, n], self.spacing(n))
+        cell_centres([0.0, 0.0], [n, n], self.spacing(n))
             .into_iter()
             .map(|x| self.pressure_at(x, 0.0))
             .fold(f64::INFINITY, f64::min)
@@ -186,7 +187,7 @@ impl Setup {
     /// The fluid and the vortex at t = 0, N particles along a side.
     pub fn initial(&self, n: usize) -> (Fluid, State) {
         let (l, d) = (self.side, self.spacing(n));
-        let position = lattice([0.0, 0.0], [n, n], d);
+        let position = cell_centres([0.0, 0.0], [n, n], d);
         let density: Vec<f64> = position
             .iter()
             .map(|&x| self.fluid.eos.density(self.pressure_at(x, 0.0)))
