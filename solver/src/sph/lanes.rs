@@ -5,8 +5,8 @@
 //! pair by pair.
 //!
 //! A place's partners are taken four by four: their bodies (eight
-//! numbers each, `Body<2>`) come in as two vectors apiece and are
-//! transposed into one vector per field; the pair terms are
+//! numbers each, `Body<2>`) come in two numbers at a time and are
+//! gathered into one vector per field; the pair terms are
 //! `Terms::momentum_pair`'s and `continuity_pair`'s arithmetic, operation
 //! for operation, so that every lane is the number the pair-by-pair sweep
 //! gives; the sums then go in pair by pair, in the same order. The last
@@ -109,33 +109,36 @@ mod avx2 {
         mass: __m256d,
     }
 
-    /// The rows of a 4 × 4 block as its columns.
+    /// Field pair k (numbers 2k and 2k + 1 of each body) of bodies `j`,
+    /// as one vector per field: [a0 a1 a2 a3] and [b0 b1 b2 b3]. Two
+    /// 128-bit loads per vector and one unpack per field: no lane-crossing
+    /// shuffle, which costs Zen eight operations.
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
-        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
-        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
-        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
-        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
-        [
-            _mm256_permute2f128_pd(t0, t2, 0x20),
-            _mm256_permute2f128_pd(t1, t3, 0x20),
-            _mm256_permute2f128_pd(t0, t2, 0x31),
-            _mm256_permute2f128_pd(t1, t3, 0x31),
-        ]
+    fn pair_of_fields(bodies: &[Body<2>], j: [usize; 4], k: usize) -> [__m256d; 2] {
+        let at = |l: usize| -> *const f64 {
+            let b: *const f64 = (&bodies[j[l]] as *const Body<2>).cast();
+            // SAFETY: `Body<2>` is eight f64 in a row (`repr(C)`), k < 4.
+            unsafe { b.add(2 * k) }
+        };
+        // SAFETY: two f64 from each of four bodies.
+        let (even, odd) = unsafe {
+            (
+                _mm256_loadu2_m128d(at(2), at(0)),
+                _mm256_loadu2_m128d(at(3), at(1)),
+            )
+        };
+        [_mm256_unpacklo_pd(even, odd), _mm256_unpackhi_pd(even, odd)]
     }
 
     /// The bodies of places `j`.
     #[inline]
     #[target_feature(enable = "avx2")]
     fn load(bodies: &[Body<2>], j: [usize; 4]) -> Four {
-        let rows = j.map(|j| {
-            let b: *const f64 = (&bodies[j] as *const Body<2>).cast();
-            // SAFETY: `Body<2>` is eight f64 in a row (`repr(C)`).
-            unsafe { (_mm256_loadu_pd(b), _mm256_loadu_pd(b.add(4))) }
-        });
-        let [x0, x1, v0, v1] = transpose(rows.map(|r| r.0));
-        let [density, inverse_density, pressure_term, mass] = transpose(rows.map(|r| r.1));
+        let [x0, x1] = pair_of_fields(bodies, j, 0);
+        let [v0, v1] = pair_of_fields(bodies, j, 1);
+        let [density, inverse_density] = pair_of_fields(bodies, j, 2);
+        let [pressure_term, mass] = pair_of_fields(bodies, j, 3);
         Four {
             x: [x0, x1],
             v: [v0, v1],
