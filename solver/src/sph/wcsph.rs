@@ -472,12 +472,24 @@ impl Fluid {
         }
     }
 
-    /// Wraps `x` into the domain along its periodic axes.
+    /// Wraps `x` into [o, o + L) along its periodic axes. A position
+    /// inside stays as it is, bit for bit; one that a step carried past
+    /// an end, by less than a period (the CFL bound), moves by one period.
+    /// That costs comparisons where `rem_euclid`'s `fmod` cost a third of
+    /// the channel's update; it remains for a position further out, or one
+    /// that the period's rounding leaves a hair outside.
     fn wrap(&self, x: &mut [f64; 3]) {
         for (a, c) in x.iter_mut().enumerate() {
-            if self.domain.periodic[a] {
-                let (o, l) = (self.domain.origin[a], self.domain.lengths[a]);
-                *c = o + (*c - o).rem_euclid(l);
+            let (o, l) = (self.domain.origin[a], self.domain.lengths[a]);
+            if self.domain.periodic[a] && !(o..o + l).contains(c) {
+                let mut y = if *c < o { *c + l } else { *c - l };
+                if !(o..o + l).contains(&y) {
+                    y = o + (*c - o).rem_euclid(l);
+                    if y >= o + l {
+                        y = o;
+                    }
+                }
+                *c = y;
             }
         }
     }
@@ -733,6 +745,32 @@ mod tests {
             },
             body_force: [0.0; 3],
         }
+    }
+
+    /// The periodic wrap on the unit period along x, none along y: a
+    /// position inside stays bit for bit; one a step carried past an end
+    /// comes back by one period (to rounding); one several periods out
+    /// comes back into [0, 1) too, as does one a hair below 0, whose
+    /// one-period move rounds to 1 itself; y is left alone, and NaN stays
+    /// NaN for the step's check to name.
+    #[test]
+    fn the_wrap_keeps_what_is_inside_and_brings_back_the_rest() {
+        let fluid = still_water(0.1, [true, false, false]);
+        let wrapped = |x: f64| {
+            let mut p = [x, 1.5, 0.0];
+            fluid.wrap(&mut p);
+            assert_eq!(p[1], 1.5, "the bounded axis moved");
+            p[0]
+        };
+        for inside in [0.0, 0.123_456_789, 1.0 - f64::EPSILON] {
+            assert_eq!(wrapped(inside).to_bits(), inside.to_bits());
+        }
+        for (x, back) in [(1.01, 0.01), (-0.01, 0.99), (3.25, 0.25), (-2.75, 0.25)] {
+            assert!((wrapped(x) - back).abs() < 1e-12, "{x} → {}", wrapped(x));
+        }
+        let hair = wrapped(-1e-20);
+        assert!((0.0..1.0).contains(&hair), "{hair}");
+        assert!(wrapped(f64::NAN).is_nan());
     }
 
     /// An n × n lattice of the unit square visited in a scrambled order
