@@ -254,21 +254,24 @@ pub fn neighbours(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Neighbours {
 pub const CHUNKS: usize = 16;
 
 /// Below this many listed pairs a step runs on one thread: a step then
-/// takes a fraction of a millisecond, and handing its dozen loops to a
+/// takes a few tens of microseconds, and handing its dozen loops to a
 /// second thread and back costs about what the thread saves. On a 2-core
-/// AVX-512 machine (median of 12 paired runs) the Poiseuille channel's
-/// 1,216 particles (about 14,000 pairs) stepped 18 % faster on one thread
-/// than on two, the dam break's 4,898 (55,000 pairs) as fast, its 16,178
-/// (157,000 pairs) 5–15 % slower. On a 2-core AMD Zen machine (5 paired
-/// runs each) the channel and the dam break's 1,658 particles (about
-/// 15,000 pairs) stepped as fast on one as on two, and the 4,898 1.4
-/// times as fast on two: the bound lies between.
-const ONE_THREAD_PAIRS: usize = 32_768;
+/// AMD Zen machine (`vv bench`, medians of 3, solve time per 200 steps)
+/// the Poiseuille channel's 352 particles (3,792 pairs) stepped in 18.6 ms
+/// on one thread and 20.9 ms on two, while its 1,216 (13,728 pairs) took
+/// 67 ms on one and 47 ms on two, and the dam break's 1,658 (10,500
+/// pairs) 56 ms and 44 ms: the bound lies between, near the geometric
+/// mean of the first two counts. (On a 2-core AVX-512 machine, with the
+/// small loops kept on one thread below 1,024 particles, the channel's
+/// 1,216 had stepped 18 % faster on one thread.)
+const ONE_THREAD_PAIRS: usize = 6_000;
 
-/// The fewest particles a parallel loop of a large step hands one thread:
-/// below a few thousand, handing work to another thread costs more than it
-/// saves.
-pub const PARALLEL_MIN: usize = 1024;
+/// The fewest particles a parallel loop of a step hands one thread. Once
+/// a step runs on two threads, every one of its loops should: a loop left
+/// to one thread leaves the other idle. On the Zen machine above the
+/// channel of 1,216 particles took about 56 ms on two threads with loops
+/// of fewer than 1,024 particles kept on one, and 47 ms with this bound.
+pub const PARALLEL_MIN: usize = 64;
 
 /// Places a build lists partners for in one task.
 const BUILD_BLOCK: usize = 1024;
