@@ -1,7 +1,7 @@
 fn main() -> std::process::ExitCode {
-    // The main thread works in the thread pool: the parallel loops it
-    // starts (every step of an SPH run starts several) then split there
-    // instead of handing each over to the pool and waiting.
+    // The main thread works in the thread pool: the parallel work it
+    // starts (an SPH step's team, the assemblies' loops) then runs there
+    // with it instead of being handed over to the pool while it waits.
     if let Err(e) = rayon::ThreadPoolBuilder::new()
         .use_current_thread()
         .build_global()

@@ -2,8 +2,8 @@
 //! in the seeds): smoothing kernels, equations of state, the cell-list
 //! neighbour search, the particle lattices cases start from, the continuity, pressure and viscous operators (and
 //! their AVX lanes in the plane), no-slip walls of dummy particles, the
-//! weakly compressible step that advances them, and probes that read the
-//! flow at points.
+//! weakly compressible step that advances them, the team of threads a
+//! step runs on, and probes that read the flow at points.
 
 pub mod eos;
 pub mod kernel;
@@ -12,5 +12,6 @@ pub mod lattice;
 pub mod neighbours;
 pub mod operators;
 pub mod probes;
+pub mod team;
 pub mod walls;
 pub mod wcsph;

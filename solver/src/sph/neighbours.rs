@@ -253,25 +253,20 @@ pub fn neighbours(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Neighbours {
 /// depend on the thread count.
 pub const CHUNKS: usize = 16;
 
-/// Below this many listed pairs a step runs on one thread: a step then
-/// takes a few tens of microseconds, and handing its dozen loops to a
-/// second thread and back costs about what the thread saves. On a 2-core
-/// AMD Zen machine (`vv bench`, medians of 3, solve time per 200 steps)
-/// the Poiseuille channel's 352 particles (3,792 pairs) stepped in 18.6 ms
-/// on one thread and 20.9 ms on two, while its 1,216 (13,728 pairs) took
-/// 67 ms on one and 47 ms on two, and the dam break's 1,658 (10,500
-/// pairs) 56 ms and 44 ms: the bound lies between, near the geometric
-/// mean of the first two counts. (On a 2-core AVX-512 machine, with the
-/// small loops kept on one thread below 1,024 particles, the channel's
-/// 1,216 had stepped 18 % faster on one thread.)
-const ONE_THREAD_PAIRS: usize = 6_000;
+/// Below this many listed pairs a step runs on its calling thread alone;
+/// from it, on a team of the pool's threads (`team`). A step of fewer
+/// pairs takes a few tens of microseconds, and the barriers between its
+/// loops, with the jitter of the slower thread, cost what the second thread
+/// saves. On a 2-core AMD Zen machine (`vv bench`, medians of 3, solve
+/// time per 200 steps) the Poiseuille channel's 112 particles (1,128
+/// pairs) stepped in 5.5 ms alone and 5.5–19 ms on a team, its 352 (3,792
+/// pairs) in 17.4 ms alone and 13.2 ms on a team: the bound lies between,
+/// near the geometric mean of the two counts.
+const ONE_THREAD_PAIRS: usize = 2_048;
 
-/// The fewest particles a parallel loop of a step hands one thread. Once
-/// a step runs on two threads, every one of its loops should: a loop left
-/// to one thread leaves the other idle. On the Zen machine above the
-/// channel of 1,216 particles took about 56 ms on two threads with loops
-/// of fewer than 1,024 particles kept on one, and 47 ms with this bound.
-pub const PARALLEL_MIN: usize = 64;
+/// The fewest particles a parallel check of the displacements hands one
+/// thread.
+const CHECK_BLOCK: usize = 4096;
 
 /// Places a build lists partners for in one task.
 const BUILD_BLOCK: usize = 1024;
@@ -335,17 +330,22 @@ impl VerletList {
     /// within the support unlisted. Returns whether it rebuilt.
     pub fn refresh(&mut self, fluid: &[[f64; 3]], walls: &[[f64; 3]], domain: &Domain) -> bool {
         let half = 0.5 * self.skin;
+        let far = |(a, b): (&[f64; 3], &[f64; 3])| {
+            let s = domain.separation(a, b);
+            s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
+        };
         let moved = self.reference.len() != fluid.len() + walls.len()
             || self.fluid != fluid.len()
-            || fluid
-                .par_iter()
-                .chain(walls.par_iter())
-                .zip(self.reference.par_iter())
-                .with_min_len(self.min_len(PARALLEL_MIN))
-                .any(|(a, b)| {
-                    let s = domain.separation(a, b);
-                    s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
-                });
+            || if self.parallel() {
+                fluid
+                    .par_iter()
+                    .chain(walls.par_iter())
+                    .zip(self.reference.par_iter())
+                    .with_min_len(CHECK_BLOCK)
+                    .any(far)
+            } else {
+                fluid.iter().chain(walls).zip(&self.reference).any(far)
+            };
         if moved {
             self.build(fluid, walls, domain);
         }
@@ -470,16 +470,10 @@ impl VerletList {
         order
     }
 
-    /// The fewest items a parallel loop of a step over this list (its
-    /// chunks, its particles) hands one thread: `fine`, or all of them
-    /// below `ONE_THREAD_PAIRS` listed pairs, where the whole step stays
-    /// on one thread.
-    pub fn min_len(&self, fine: usize) -> usize {
-        if self.partners.len() < ONE_THREAD_PAIRS {
-            usize::MAX
-        } else {
-            fine
-        }
+    /// Whether a step over this list runs on a team of the pool's threads
+    /// (`team`): from `ONE_THREAD_PAIRS` listed pairs.
+    pub fn parallel(&self) -> bool {
+        self.partners.len() >= ONE_THREAD_PAIRS
     }
 
     /// The state index of each place (wall w as fluid + w).

@@ -31,7 +31,7 @@
 
 use super::kernel::Radial;
 use super::neighbours::{Chunk, Domain, VerletList};
-use rayon::prelude::*;
+use super::team::{self, Shared, Team};
 
 /// One particle as the sweeps read it, at its place in the Verlet list:
 /// fluid places first, then wall places, whose density and pressure are
@@ -248,7 +248,9 @@ impl<'a, const D: usize> Sweep<'a, D> {
     /// dv/dt of every fluid place from pressure, laminar and bulk
     /// viscosity and the body force g into `out` [m/s²], and each pair's
     /// factors, by slot, into `factors` for `density`; returns the largest
-    /// |dv/dt|. `scratch` keeps the chunks' accumulators from step to step.
+    /// |dv/dt|. `scratch` keeps the chunks' accumulators from call to call.
+    /// A step runs the same two halves (`momentum_share`, `gather`) within
+    /// its own team.
     pub fn momentum(
         &self,
         body_force: [f64; D],
@@ -256,21 +258,56 @@ impl<'a, const D: usize> Sweep<'a, D> {
         scratch: &mut Vec<Vec<[f64; D]>>,
         out: &mut Vec<[f64; D]>,
     ) -> f64 {
-        factors.resize(self.list.partners().len(), [0.0; 2]);
-        let shares = split_by_chunk(self.list, factors.as_mut_slice());
-        let work = |c: &Chunk, acc: &mut [[f64; D]], factors: &mut [[f64; 2]]| {
+        let list = self.list;
+        factors.resize(list.partners().len(), [0.0; 2]);
+        scratch.resize_with(list.chunks().len(), Vec::new);
+        out.resize(list.fluid(), [0.0; D]);
+        let (factors, scratch, out) =
+            (Shared::new(factors), Shared::new(scratch), Shared::new(out));
+        let largest = team::run(list.parallel(), |team| {
+            self.momentum_share(team, &factors, &scratch);
+            team.wait();
+            // SAFETY: past the barrier no thread writes the accumulators.
+            let sums = unsafe { scratch.read(0..scratch.len()) };
+            gather(team, list, sums, &out, |a| {
+                finish_acceleration(a, body_force)
+            })
+        });
+        largest.into_iter().fold(0.0, f64::max)
+    }
+
+    /// The momentum terms of this thread's share of the chunks, each into
+    /// its accumulator in `scratch`, and their pairs' factors into
+    /// `factors` (by slot): the first half of `momentum`.
+    pub fn momentum_share(
+        &self,
+        team: &Team,
+        factors: &Shared<[f64; 2]>,
+        scratch: &Shared<Vec<[f64; D]>>,
+    ) {
+        let chunks = self.list.chunks();
+        let share = team.share(chunks.len());
+        for (k, c) in chunks
+            .iter()
+            .enumerate()
+            .skip(share.start)
+            .take(share.len())
+        {
+            // SAFETY: chunk k, its accumulator and its slots are this
+            // thread's alone.
+            let (acc, factors) = unsafe {
+                (
+                    &mut scratch.write(k..k + 1)[0],
+                    factors.write(self.list.slots(c.owners.clone())),
+                )
+            };
+            acc.clear();
+            acc.resize(c.end - c.owners.start, [0.0; D]);
             if self.lanes && super::lanes::momentum(self, c, acc, factors) {
-                return;
+                continue;
             }
             self.momentum_chunk(c, acc, factors)
-        };
-        let finish = |a: &mut [f64; D]| {
-            for (c, g) in a.iter_mut().zip(body_force) {
-                *c += g;
-            }
-            a.iter().map(|c| c * c).sum::<f64>().sqrt()
-        };
-        chunked(self.list, shares, scratch, out, [0.0; D], work, finish)
+        }
     }
 
     /// One chunk's momentum terms into its accumulator, pair by pair.
@@ -325,16 +362,43 @@ impl<'a, const D: usize> Sweep<'a, D> {
     }
 
     /// dρ/dt of every fluid place from continuity and density diffusion
-    /// into `out` [kg/(m³ s)], with the factors `momentum` left.
+    /// into `out` [kg/(m³ s)], with the factors `momentum` left; as
+    /// `momentum`, in two halves (`density_share`, `gather`).
     pub fn density(&self, factors: &[[f64; 2]], scratch: &mut Vec<Vec<f64>>, out: &mut Vec<f64>) {
-        let shares = split_by_chunk(self.list, factors);
-        let work = |c: &Chunk, acc: &mut [f64], factors: &[[f64; 2]]| {
+        let list = self.list;
+        scratch.resize_with(list.chunks().len(), Vec::new);
+        out.resize(list.fluid(), 0.0);
+        let (scratch, out) = (Shared::new(scratch), Shared::new(out));
+        team::run(list.parallel(), |team| {
+            self.density_share(team, factors, &scratch);
+            team.wait();
+            // SAFETY: past the barrier no thread writes the accumulators.
+            let sums = unsafe { scratch.read(0..scratch.len()) };
+            gather(team, list, sums, &out, |_| 0.0);
+        });
+    }
+
+    /// The density terms of this thread's share of the chunks, each into
+    /// its accumulator in `scratch`: the first half of `density`.
+    pub fn density_share(&self, team: &Team, factors: &[[f64; 2]], scratch: &Shared<Vec<f64>>) {
+        let chunks = self.list.chunks();
+        let share = team.share(chunks.len());
+        for (k, c) in chunks
+            .iter()
+            .enumerate()
+            .skip(share.start)
+            .take(share.len())
+        {
+            // SAFETY: chunk k's accumulator is this thread's alone.
+            let acc = unsafe { &mut scratch.write(k..k + 1)[0] };
+            acc.clear();
+            acc.resize(c.end - c.owners.start, 0.0);
+            let factors = &factors[self.list.slots(c.owners.clone())];
             if self.lanes && super::lanes::density(self, c, acc, factors) {
-                return;
+                continue;
             }
             self.density_chunk(c, acc, factors)
-        };
-        chunked(self.list, shares, scratch, out, 0.0, work, |_| 0.0);
+        }
     }
 
     /// One chunk's density terms into its accumulator, pair by pair.
@@ -382,97 +446,53 @@ impl<'a, const D: usize> Sweep<'a, D> {
     }
 }
 
-/// Anything a chunk's pairs can be handed by slot: split into one piece
-/// per chunk, over the slots its owners list.
-trait Slots: Sized {
-    fn split_at(self, at: usize) -> (Self, Self);
-}
-
-impl<T> Slots for &[T] {
-    fn split_at(self, at: usize) -> (Self, Self) {
-        <[T]>::split_at(self, at)
+/// Completes a fluid place's dv/dt with the body force g; returns |dv/dt|.
+pub fn finish_acceleration<const D: usize>(a: &mut [f64; D], body_force: [f64; D]) -> f64 {
+    for (c, g) in a.iter_mut().zip(body_force) {
+        *c += g;
     }
+    a.iter().map(|c| c * c).sum::<f64>().sqrt()
 }
 
-impl<T> Slots for &mut [T] {
-    fn split_at(self, at: usize) -> (Self, Self) {
-        self.split_at_mut(at)
-    }
-}
-
-fn split_by_chunk<S: Slots>(list: &VerletList, mut rest: S) -> Vec<S> {
-    let mut pieces = Vec::with_capacity(list.chunks().len());
-    for c in list.chunks() {
-        let (piece, after) = rest.split_at(list.slots(c.owners.clone()).len());
-        pieces.push(piece);
-        rest = after;
-    }
-    pieces
-}
-
-/// Runs `work` on every chunk of `list` in parallel, each with its piece
-/// and its accumulator over the places its pairs reach (zeroed), then sums
-/// the accumulators into `out`, one value per fluid place, chunk by chunk
-/// in order: the same sums whatever the thread count. `finish` then
-/// completes each value in place; the largest number it returns is
-/// returned.
-fn chunked<T, P>(
+/// Sums the chunks' accumulators `sums` (each over the places from its
+/// first owner to the last fluid place its pairs reach) into `out`, one
+/// value per fluid place, for the owners of this thread's share of the
+/// chunks, chunk by chunk in order: the same sums whatever the team.
+/// `finish` then completes each value in place; the largest number it
+/// returns is returned.
+pub fn gather<T: Copy + Sum>(
+    team: &Team,
     list: &VerletList,
-    pieces: Vec<P>,
-    scratch: &mut Vec<Vec<T>>,
-    out: &mut Vec<T>,
-    zero: T,
-    work: impl Fn(&Chunk, &mut [T], P) + Sync,
-    finish: impl Fn(&mut T) -> f64 + Sync,
-) -> f64
-where
-    T: Copy + Send + Sync + Sum,
-    P: Send,
-{
+    sums: &[Vec<T>],
+    out: &Shared<T>,
+    finish: impl Fn(&mut T) -> f64,
+) -> f64 {
     let chunks = list.chunks();
-    let per_thread = list.min_len(1);
-    scratch.resize_with(chunks.len(), Vec::new);
-    scratch
-        .par_iter_mut()
-        .zip(chunks)
-        .zip(pieces)
-        .with_min_len(per_thread)
-        .for_each(|((acc, c), piece)| {
-            acc.clear();
-            acc.resize(c.end - c.owners.start, zero);
-            work(c, acc, piece);
-        });
-    out.clear();
-    out.resize(list.fluid(), zero);
-    let mut rest: &mut [T] = out;
-    let mut ranges = Vec::with_capacity(chunks.len());
-    for c in chunks {
-        let (piece, after) = rest.split_at_mut(c.owners.len());
-        ranges.push((c.owners.start, piece));
-        rest = after;
-    }
-    let scratch = &*scratch;
-    ranges
-        .into_par_iter()
-        .with_min_len(per_thread)
-        .map(|(start, piece)| {
-            let stop = start + piece.len();
-            for (c, acc) in chunks.iter().zip(scratch) {
-                for k in c.owners.start.max(start)..c.end.min(stop) {
-                    piece[k - start].add(&acc[k - c.owners.start]);
-                }
+    let share = team.share(chunks.len());
+    let mut largest: f64 = 0.0;
+    for owner in &chunks[share] {
+        let (start, stop) = (owner.owners.start, owner.owners.end);
+        // SAFETY: the owners of this thread's chunks are its own.
+        let piece = unsafe { out.write(owner.owners.clone()) };
+        piece.fill(T::ZERO);
+        for (c, acc) in chunks.iter().zip(sums) {
+            for k in c.owners.start.max(start)..c.end.min(stop) {
+                piece[k - start].add(&acc[k - c.owners.start]);
             }
-            piece.iter_mut().map(&finish).fold(0.0, f64::max)
-        })
-        .reduce(|| 0.0, f64::max)
+        }
+        largest = piece.iter_mut().map(&finish).fold(largest, f64::max);
+    }
+    largest
 }
 
 /// What an accumulator adds.
-trait Sum {
+pub trait Sum {
+    const ZERO: Self;
     fn add(&mut self, other: &Self);
 }
 
 impl Sum for f64 {
+    const ZERO: Self = 0.0;
     #[inline(always)]
     fn add(&mut self, other: &Self) {
         *self += other;
@@ -480,6 +500,7 @@ impl Sum for f64 {
 }
 
 impl<const D: usize> Sum for [f64; D] {
+    const ZERO: Self = [0.0; D];
     #[inline(always)]
     fn add(&mut self, other: &Self) {
         for a in 0..D {
@@ -734,9 +755,8 @@ mod tests {
         let (cloud, domain, h) = disordered_lattice(100);
         let mut list = VerletList::new(Kernel::SUPPORT * h, 0.2 * h);
         list.refresh(&cloud.x[..cloud.fluid], &cloud.x[cloud.fluid..], &domain);
-        assert_eq!(
-            list.min_len(1),
-            1,
+        assert!(
+            list.parallel(),
             "{} pairs stay on one thread",
             list.partners().len()
         );
@@ -746,7 +766,11 @@ mod tests {
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            let (acc, rate) = pool.install(|| cloud.swept(&domain, h, &terms, true));
+            let swept = || cloud.swept(&domain, h, &terms, true);
+            let (acc, rate) = match threads {
+                1 => pool.install(swept),
+                _ => pool.install(|| team::until_a_team_forms(swept)),
+            };
             let acc = acc.into_iter().flatten().map(f64::to_bits);
             acc.chain(rate.into_iter().map(f64::to_bits))
                 .collect::<Vec<_>>()

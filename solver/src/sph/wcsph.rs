@@ -17,7 +17,10 @@
 //! the old velocities and for the density rates at the new ones. Both run
 //! over a Verlet list in cell order on a copy of the particles in that
 //! order (`Body`), which the step keeps with its other buffers in the
-//! state's `workspace`, so that a step allocates nothing.
+//! state's `workspace`, so that a step allocates none of its own. A step
+//! of a few thousand pairs or more runs on a team of the pool's threads
+//! (`team`): each thread prepares, sweeps, kicks and moves its own share
+//! of the particles, and waits for the others between those loops.
 //!
 //! A step whose state is not finite, whose density leaves [ρ0/2, 2ρ0] (the
 //! weakly compressible assumption broken: the time step or the sound speed
@@ -27,10 +30,10 @@
 
 use super::eos::Eos;
 use super::kernel::{Dimension, Kernel};
-use super::neighbours::{Domain, PARALLEL_MIN, VerletList};
-use super::operators::{Body, Sweep, Terms};
+use super::neighbours::{Domain, VerletList};
+use super::operators::{Body, Sweep, Terms, finish_acceleration, gather};
+use super::team::{self, Shared, Team};
 use super::walls::{FluidField, Sample, WallState, Walls};
-use rayon::prelude::*;
 use thiserror::Error;
 
 /// The fluid and the setting it flows in.
@@ -167,6 +170,8 @@ pub struct Buffers<const D: usize> {
     factors: Vec<[f64; 2]>,
     momentum_chunks: Vec<Vec<[f64; D]>>,
     density_chunks: Vec<Vec<f64>>,
+    /// Each thread's fastest speed and largest |dv/dt|.
+    slots: Vec<[f64; 2]>,
 }
 
 /// The buffers of one dimension, taken out of a workspace and put back.
@@ -274,123 +279,189 @@ impl Fluid {
         )
     }
 
-    /// Everything the sweeps read at `state`, by place in `list`: the
-    /// particles, the fluid's pressures, and the walls' states from the
-    /// fluid around them. Returns the fastest fluid particle's speed.
-    fn prepare<const D: usize>(
+    /// This thread's share of the fluid places' bodies and pressures, from
+    /// the particles `p`; returns the share's fastest speed.
+    fn prepare_fluid<const D: usize>(
         &self,
-        state: &State,
+        team: &Team,
+        p: &Particles,
         list: &VerletList,
-        terms: &Terms<D>,
-        b: &mut Buffers<D>,
+        b: &Parts<D>,
     ) -> f64 {
-        let fluid = state.mass.len();
-        let order = list.order();
+        let fluid = list.fluid();
         let floor = if self.free_surface {
             self.eos.pressure(self.eos.reference_density(), 0.0)
         } else {
             f64::NEG_INFINITY
         };
-        b.bodies.resize(order.len(), Body::default());
-        b.pressure.resize(fluid, 0.0);
-        let (fluid_bodies, wall_bodies) = b.bodies.split_at_mut(fluid);
-        let speed = fluid_bodies
-            .par_iter_mut()
-            .zip(&mut b.pressure)
-            .zip(&order[..fluid])
-            .with_min_len(list.min_len(PARALLEL_MIN))
-            .map(|((body, p), &i)| {
-                let density = state.density[i];
-                *p = self.eos.pressure(density, 0.0).max(floor);
-                let inverse_density = 1.0 / density;
-                *body = Body {
-                    position: head(&state.position[i]),
-                    velocity: head(&state.velocity[i]),
-                    density,
-                    inverse_density,
-                    pressure_term: *p * inverse_density * inverse_density,
-                    mass: state.mass[i],
-                };
-                body.velocity.iter().map(|c| c * c).sum::<f64>().sqrt()
-            })
-            .reduce(|| 0.0, f64::max);
+        let share = team.share(fluid);
+        // SAFETY: no thread writes the particles in this phase; the
+        // share's bodies and pressures are this thread's.
+        let (position, velocity, density) = unsafe {
+            (
+                p.position.read(0..fluid),
+                p.velocity.read(0..fluid),
+                p.density.read(0..fluid),
+            )
+        };
+        let (bodies, pressures) = unsafe {
+            (
+                b.bodies.write(share.clone()),
+                b.pressure.write(share.clone()),
+            )
+        };
+        let mut speed: f64 = 0.0;
+        for ((body, pressure), &i) in bodies.iter_mut().zip(pressures).zip(&list.order()[share]) {
+            let density = density[i];
+            *pressure = self.eos.pressure(density, 0.0).max(floor);
+            let inverse_density = 1.0 / density;
+            *body = Body {
+                position: head(&position[i]),
+                velocity: head(&velocity[i]),
+                density,
+                inverse_density,
+                pressure_term: *pressure * inverse_density * inverse_density,
+                mass: p.mass[i],
+            };
+            speed = speed.max(body.velocity.iter().map(|c| c * c).sum::<f64>().sqrt());
+        }
+        speed
+    }
+
+    /// This thread's share of the wall places' bodies, states and
+    /// mirrored velocities, from the fluid around them (`prepare_fluid`'s
+    /// bodies and pressures, all written).
+    fn prepare_walls<const D: usize>(
+        &self,
+        team: &Team,
+        p: &Particles,
+        list: &VerletList,
+        terms: &Terms<D>,
+        b: &Parts<D>,
+    ) {
+        let (fluid, places) = (list.fluid(), list.order().len());
         let field = FluidField {
             eos: &self.eos,
             kernel: terms.kernel,
             body_force: self.body_force,
         };
-        let (fluid_bodies, pressure, walls) = (&*fluid_bodies, &b.pressure, &state.walls);
         let image = &terms.image;
-        b.walls.resize(wall_bodies.len(), WallState::default());
-        b.mirrored.resize(wall_bodies.len(), [0.0; D]);
-        wall_bodies
-            .par_iter_mut()
-            .zip(&mut b.walls)
-            .zip(&mut b.mirrored)
-            .enumerate()
-            .with_min_len(list.min_len(PARALLEL_MIN))
-            .for_each(|(w, ((body, wall), mirrored))| {
-                let i = order[fluid + w] - fluid;
-                let (position, velocity) = (head(&walls.position[i]), head(&walls.velocity[i]));
-                let samples = list.partners()[list.fluid_slots(fluid + w)]
-                    .iter()
-                    .map(|&f| {
-                        let f = f as usize;
-                        let other = &fluid_bodies[f];
-                        let separation = image.separation(&position, &other.position);
-                        let distance = separation.iter().map(|c| c * c).sum::<f64>().sqrt();
-                        Sample {
-                            pressure: pressure[f],
-                            density: other.density,
-                            velocity: other.velocity,
-                            separation,
-                            distance,
-                        }
-                    });
-                *wall = field.wall_state(velocity, samples);
-                let inverse_density = 1.0 / wall.density;
-                *body = Body {
-                    position,
-                    velocity,
-                    density: wall.density,
-                    inverse_density,
-                    pressure_term: wall.pressure * inverse_density * inverse_density,
-                    mass: walls.mass[i],
-                };
-                *mirrored = head(&wall.viscous_velocity);
+        let share = team.share(places - fluid);
+        let walls = fluid + share.start..fluid + share.end;
+        // SAFETY: no thread writes the fluid's bodies and pressures or the
+        // walls' positions in this phase; the share's wall places are this
+        // thread's.
+        let (fluid_bodies, pressure, wall_position) = unsafe {
+            (
+                b.bodies.read(0..fluid),
+                b.pressure.read(0..fluid),
+                p.wall_position.read(0..places - fluid),
+            )
+        };
+        let (bodies, states, mirrored) = unsafe {
+            (
+                b.bodies.write(walls.clone()),
+                b.walls.write(share.clone()),
+                b.mirrored.write(share),
+            )
+        };
+        for (((body, wall), mirrored), place) in
+            bodies.iter_mut().zip(states).zip(mirrored).zip(walls)
+        {
+            let i = list.order()[place] - fluid;
+            let (position, velocity) = (head(&wall_position[i]), head(&p.wall_velocity[i]));
+            let samples = list.partners()[list.fluid_slots(place)].iter().map(|&f| {
+                let f = f as usize;
+                let other = &fluid_bodies[f];
+                let separation = image.separation(&position, &other.position);
+                let distance = separation.iter().map(|c| c * c).sum::<f64>().sqrt();
+                Sample {
+                    pressure: pressure[f],
+                    density: other.density,
+                    velocity: other.velocity,
+                    separation,
+                    distance,
+                }
             });
-        speed
+            *wall = field.wall_state(velocity, samples);
+            let inverse_density = 1.0 / wall.density;
+            *body = Body {
+                position,
+                velocity,
+                density: wall.density,
+                inverse_density,
+                pressure_term: wall.pressure * inverse_density * inverse_density,
+                mass: p.wall_mass[i],
+            };
+            *mirrored = head(&wall.viscous_velocity);
+        }
     }
 
-    /// dv/dt of every fluid place, body force included, into
-    /// `b.acceleration`, leaving the pairs' factors for `density_rates`;
-    /// returns the largest |dv/dt|.
+    /// The sweep over the bodies (all written).
+    ///
+    /// # Safety
+    /// No thread may write the bodies or the mirrored velocities while
+    /// the sweep lives.
+    unsafe fn sweep<'a, const D: usize>(
+        list: &'a VerletList,
+        terms: &'a Terms<D>,
+        b: &'a Parts<D>,
+    ) -> Sweep<'a, D> {
+        // SAFETY: the caller keeps writers away.
+        let (bodies, mirrored) = unsafe {
+            (
+                b.bodies.read(0..b.bodies.len()),
+                b.mirrored.read(0..b.mirrored.len()),
+            )
+        };
+        Sweep::new(bodies, mirrored, list, terms)
+    }
+
+    /// dv/dt of this thread's share of the fluid places, body force
+    /// included, into the accelerations, leaving the pairs' factors for
+    /// `density_rates`; returns the share's largest |dv/dt|. Waits for the
+    /// team between the sweep and the sums.
     fn accelerations<const D: usize>(
         &self,
+        team: &Team,
         list: &VerletList,
         terms: &Terms<D>,
-        b: &mut Buffers<D>,
+        b: &Parts<D>,
     ) -> f64 {
-        let sweep = Sweep::new(&b.bodies, &b.mirrored, list, terms);
+        // SAFETY: nothing writes the bodies in this phase.
+        let sweep = unsafe { Self::sweep(list, terms, b) };
+        sweep.momentum_share(team, &b.factors, &b.momentum_chunks);
+        team.wait();
+        // SAFETY: past the barrier no thread writes the accumulators.
+        let sums = unsafe { b.momentum_chunks.read(0..b.momentum_chunks.len()) };
         let g = head(&self.body_force);
-        sweep.momentum(
-            g,
-            &mut b.factors,
-            &mut b.momentum_chunks,
-            &mut b.acceleration,
-        )
+        gather(team, list, sums, &b.acceleration, |a| {
+            finish_acceleration(a, g)
+        })
     }
 
-    /// dρ/dt of every fluid place into `b.density_rate`, at the bodies'
-    /// velocities.
+    /// dρ/dt of this thread's share of the fluid places into the density
+    /// rates, at the bodies' velocities. Waits for the team between the
+    /// sweep and the sums.
     fn density_rates<const D: usize>(
         &self,
+        team: &Team,
         list: &VerletList,
         terms: &Terms<D>,
-        b: &mut Buffers<D>,
+        b: &Parts<D>,
     ) {
-        let sweep = Sweep::new(&b.bodies, &b.mirrored, list, terms);
-        sweep.density(&b.factors, &mut b.density_chunks, &mut b.density_rate);
+        // SAFETY: nothing writes the bodies or the factors in this phase.
+        let (sweep, factors) = unsafe {
+            (
+                Self::sweep(list, terms, b),
+                b.factors.read(0..b.factors.len()),
+            )
+        };
+        sweep.density_share(team, factors, &b.density_chunks);
+        team.wait();
+        // SAFETY: past the barrier no thread writes the accumulators.
+        let sums = unsafe { b.density_chunks.read(0..b.density_chunks.len()) };
+        gather(team, list, sums, &b.density_rate, |_| 0.0);
     }
 
     /// The accelerations and density rates at `state`, with the pressures
@@ -408,9 +479,18 @@ impl Fluid {
         list.refresh(&state.position, &state.walls.position, &self.domain);
         let mut b = Buffers::<D>::default();
         let terms = self.terms::<D>();
-        self.prepare(state, &list, &terms, &mut b);
-        self.accelerations(&list, &terms, &mut b);
-        self.density_rates(&list, &terms, &mut b);
+        let mut copy = state.clone();
+        let p = Particles::of(&mut copy);
+        let parts = b.parts(&list);
+        team::run(list.parallel(), |team| {
+            self.prepare_fluid(team, &p, &list, &parts);
+            team.wait();
+            self.prepare_walls(team, &p, &list, &terms, &parts);
+            team.wait();
+            self.accelerations(team, &list, &terms, &parts);
+            team.wait();
+            self.density_rates(team, &list, &terms, &parts);
+        });
         let fluid = state.mass.len();
         let mut e = Evaluation {
             acceleration: vec![[0.0; 3]; fluid],
@@ -517,13 +597,11 @@ impl Fluid {
     /// Advances `state` by one step of at most `max_dt`; returns the step
     /// taken [s]. `step` numbers it in errors.
     pub fn step(&self, step: usize, state: &mut State, max_dt: f64) -> Result<f64, SphError> {
-        // One hand-over to the thread pool per step: the step's parallel
-        // loops then start from inside it.
-        rayon::scope(|_| match self.dimension {
+        match self.dimension {
             Dimension::One => self.step_in::<1>(step, state, max_dt),
             Dimension::Two => self.step_in::<2>(step, state, max_dt),
             Dimension::Three => self.step_in::<3>(step, state, max_dt),
-        })
+        }
     }
 
     fn step_in<const D: usize>(
@@ -549,66 +627,222 @@ impl Fluid {
         );
         self.refresh_neighbours(state);
         let mut b = Buffers::<D>::take(&mut state.workspace);
-        let list = &state.neighbour_list;
         let terms = self.terms::<D>();
-        let speed = self.prepare(state, list, &terms, &mut b);
-        let acceleration = self.accelerations(list, &terms, &mut b);
-        let dt = self.stable_step(speed, acceleration).min(max_dt);
-        b.bodies[..list.fluid()]
-            .par_iter_mut()
-            .zip(&b.acceleration)
-            .with_min_len(list.min_len(PARALLEL_MIN))
-            .for_each(|(body, acc)| {
-                for (v, a) in body.velocity.iter_mut().zip(acc) {
-                    *v += dt * a;
-                }
-            });
-        // The density at the new velocities: continuity then pairs with the
-        // momentum equation as position does, and the step stays symplectic
-        // for the acoustic waves (explicit Euler on (ρ, v) would amplify them
-        // by 1 + (c k Δt)²/2 each step).
-        self.density_rates(list, &terms, &mut b);
-        let place = &list.places()[..state.mass.len()];
-        // Each particle's update; of those that broke, the lowest number
-        // and its index.
-        let broken = state
-            .position
-            .par_iter_mut()
-            .zip(&mut state.velocity)
-            .zip(&mut state.density)
-            .zip(place)
-            .zip(&state.id)
-            .enumerate()
-            .with_min_len(list.min_len(PARALLEL_MIN))
-            .filter_map(|(i, ((((x, v), rho), &k), &id))| {
-                *v = padded(&b.bodies[k].velocity);
-                for a in 0..3 {
-                    x[a] += dt * v[a];
-                }
-                self.wrap(x);
-                *rho += dt * b.density_rate[k];
-                self.broken(step, id, x, v, *rho).map(|_| (id, i))
+        let mut slots = std::mem::take(&mut b.slots);
+        slots.resize(rayon::current_num_threads(), [0.0; 2]);
+        let outcome = {
+            let list = &state.neighbour_list;
+            let p = Particles::of_fields(
+                &mut state.position,
+                &mut state.velocity,
+                &mut state.density,
+                &state.mass,
+                &state.id,
+                &mut state.walls,
+            );
+            let parts = b.parts(list);
+            let slots = Shared::new(&mut slots);
+            team::run(list.parallel(), |team| {
+                let speed = self.prepare_fluid(team, &p, list, &parts);
+                team.wait();
+                self.prepare_walls(team, &p, list, &terms, &parts);
+                team.wait();
+                let acceleration = self.accelerations(team, list, &terms, &parts);
+                // SAFETY: slot `index` is this thread's.
+                unsafe { slots.write(team.index()..team.index() + 1)[0] = [speed, acceleration] };
+                team.wait();
+                // Every thread finds the same step from the same maxima.
+                // SAFETY: past the barrier no thread writes the slots.
+                let (speed, acceleration) = unsafe { slots.read(0..team.threads()) }
+                    .iter()
+                    .fold((0.0, 0.0), |(s, a): (f64, f64), m| {
+                        (s.max(m[0]), a.max(m[1]))
+                    });
+                let dt = self.stable_step(speed, acceleration).min(max_dt);
+                self.kick(team, list, &parts, dt);
+                team.wait();
+                // The density at the new velocities: continuity then pairs
+                // with the momentum equation as position does, and the step
+                // stays symplectic for the acoustic waves (explicit Euler
+                // on (ρ, v) would amplify them by 1 + (c k Δt)²/2 each
+                // step).
+                self.density_rates(team, list, &terms, &parts);
+                team.wait();
+                (dt, self.update(team, step, &p, list, &parts, dt))
             })
-            .min();
+        };
+        b.slots = slots;
         Buffers::put(b, &mut state.workspace);
-        if let Some((id, i)) = broken {
+        let dt = outcome[0].0;
+        if let Some((id, i)) = outcome.iter().filter_map(|o| o.1).min() {
             let (x, v, rho) = (&state.position[i], &state.velocity[i], state.density[i]);
             return Err(self.broken(step, id, x, v, rho).expect("broken"));
         }
-        let walls = &mut state.walls;
-        walls
-            .position
-            .par_iter_mut()
-            .zip(&walls.velocity)
-            .with_min_len(list.min_len(PARALLEL_MIN))
-            .for_each(|(x, v)| {
-                for a in 0..3 {
-                    x[a] += dt * v[a];
-                }
-                self.wrap(x);
-            });
         state.time += dt;
         Ok(dt)
+    }
+
+    /// v += Δt a for this thread's share of the fluid bodies.
+    fn kick<const D: usize>(&self, team: &Team, list: &VerletList, b: &Parts<D>, dt: f64) {
+        let share = team.share(list.fluid());
+        // SAFETY: the share's bodies are this thread's; no thread writes
+        // the accelerations in this phase.
+        let (bodies, acceleration) =
+            unsafe { (b.bodies.write(share.clone()), b.acceleration.read(share)) };
+        for (body, a) in bodies.iter_mut().zip(acceleration) {
+            for (v, a) in body.velocity.iter_mut().zip(a) {
+                *v += dt * a;
+            }
+        }
+    }
+
+    /// This thread's share of the particles advanced from the bodies'
+    /// velocities and the density rates, and of the walls moved by
+    /// theirs; of the particles that broke, the lowest number and its
+    /// index.
+    fn update<const D: usize>(
+        &self,
+        team: &Team,
+        step: usize,
+        p: &Particles,
+        list: &VerletList,
+        b: &Parts<D>,
+        dt: f64,
+    ) -> Option<(usize, usize)> {
+        let fluid = list.fluid();
+        let share = team.share(fluid);
+        // SAFETY: the share's particles are this thread's; no thread
+        // writes the bodies or the rates in this phase.
+        let (position, velocity, density) = unsafe {
+            (
+                p.position.write(share.clone()),
+                p.velocity.write(share.clone()),
+                p.density.write(share.clone()),
+            )
+        };
+        let (bodies, rates) = unsafe { (b.bodies.read(0..fluid), b.density_rate.read(0..fluid)) };
+        let mut broken: Option<(usize, usize)> = None;
+        let places = &list.places()[share.clone()];
+        for (i, (((x, v), rho), &k)) in position
+            .iter_mut()
+            .zip(velocity)
+            .zip(density)
+            .zip(places)
+            .enumerate()
+        {
+            let i = share.start + i;
+            *v = padded(&bodies[k].velocity);
+            for a in 0..3 {
+                x[a] += dt * v[a];
+            }
+            self.wrap(x);
+            *rho += dt * rates[k];
+            if self.broken(step, p.id[i], x, v, *rho).is_some() {
+                let this = (p.id[i], i);
+                broken = Some(broken.map_or(this, |first| first.min(this)));
+            }
+        }
+        let walls = team.share(p.wall_position.len());
+        // SAFETY: the share's walls are this thread's.
+        for (x, v) in unsafe { p.wall_position.write(walls.clone()) }
+            .iter_mut()
+            .zip(&p.wall_velocity[walls])
+        {
+            for a in 0..3 {
+                x[a] += dt * v[a];
+            }
+            self.wrap(x);
+        }
+        broken
+    }
+}
+
+/// The particles of a state, as a step's team shares them: the fluid's
+/// positions, velocities and densities and the walls' positions, which
+/// the step writes, and what it only reads.
+struct Particles<'a> {
+    position: Shared<'a, [f64; 3]>,
+    velocity: Shared<'a, [f64; 3]>,
+    density: Shared<'a, f64>,
+    mass: &'a [f64],
+    id: &'a [usize],
+    wall_position: Shared<'a, [f64; 3]>,
+    wall_velocity: &'a [[f64; 3]],
+    wall_mass: &'a [f64],
+}
+
+impl<'a> Particles<'a> {
+    fn of(state: &'a mut State) -> Self {
+        Self::of_fields(
+            &mut state.position,
+            &mut state.velocity,
+            &mut state.density,
+            &state.mass,
+            &state.id,
+            &mut state.walls,
+        )
+    }
+
+    fn of_fields(
+        position: &'a mut [[f64; 3]],
+        velocity: &'a mut [[f64; 3]],
+        density: &'a mut [f64],
+        mass: &'a [f64],
+        id: &'a [usize],
+        walls: &'a mut Walls,
+    ) -> Self {
+        Self {
+            position: Shared::new(position),
+            velocity: Shared::new(velocity),
+            density: Shared::new(density),
+            mass,
+            id,
+            wall_position: Shared::new(&mut walls.position),
+            wall_velocity: &walls.velocity,
+            wall_mass: &walls.mass,
+        }
+    }
+}
+
+/// A step's buffers as its team shares them.
+struct Parts<'a, const D: usize> {
+    bodies: Shared<'a, Body<D>>,
+    mirrored: Shared<'a, [f64; D]>,
+    pressure: Shared<'a, f64>,
+    walls: Shared<'a, WallState>,
+    acceleration: Shared<'a, [f64; D]>,
+    density_rate: Shared<'a, f64>,
+    factors: Shared<'a, [f64; 2]>,
+    momentum_chunks: Shared<'a, Vec<[f64; D]>>,
+    density_chunks: Shared<'a, Vec<f64>>,
+}
+
+impl<const D: usize> Buffers<D> {
+    /// The buffers sized for `list`, shared.
+    fn parts(&mut self, list: &VerletList) -> Parts<'_, D> {
+        let (fluid, places) = (list.fluid(), list.order().len());
+        self.bodies.resize(places, Body::default());
+        self.mirrored.resize(places - fluid, [0.0; D]);
+        self.pressure.resize(fluid, 0.0);
+        self.walls.resize(places - fluid, WallState::default());
+        self.acceleration.resize(fluid, [0.0; D]);
+        self.density_rate.resize(fluid, 0.0);
+        self.factors.resize(list.partners().len(), [0.0; 2]);
+        self.momentum_chunks
+            .resize_with(list.chunks().len(), Vec::new);
+        self.density_chunks
+            .resize_with(list.chunks().len(), Vec::new);
+        Parts {
+            bodies: Shared::new(&mut self.bodies),
+            mirrored: Shared::new(&mut self.mirrored),
+            pressure: Shared::new(&mut self.pressure),
+            walls: Shared::new(&mut self.walls),
+            acceleration: Shared::new(&mut self.acceleration),
+            density_rate: Shared::new(&mut self.density_rate),
+            factors: Shared::new(&mut self.factors),
+            momentum_chunks: Shared::new(&mut self.momentum_chunks),
+            density_chunks: Shared::new(&mut self.density_chunks),
+        }
     }
 }
 
