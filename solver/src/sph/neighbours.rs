@@ -248,9 +248,9 @@ pub fn neighbours(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Neighbours {
     candidates_within(x, domain, radius, &|_, _| true)
 }
 
-/// The owner ranges a sweep over a Verlet list cuts the fluid into: a few
-/// per thread on any machine this runs on, and fixed, so that sums do not
-/// depend on the thread count.
+/// The owner ranges a sweep over a Verlet list cuts the fluid into, of
+/// nearly equal numbers of pairs: a few per thread on any machine this
+/// runs on, and fixed, so that sums do not depend on the thread count.
 pub const CHUNKS: usize = 16;
 
 /// Below this many listed pairs a step runs on its calling thread alone;
@@ -433,9 +433,16 @@ impl VerletList {
             }
         }
         let (offsets, partners) = (&self.offsets, &self.partners);
+        // Owner ranges of nearly equal numbers of pairs, which is what a
+        // chunk's sweep costs: the first place whose pairs start at or past
+        // each c/CHUNKS of the fluid's.
+        let bound = |c: usize| {
+            let target = c * offsets[f] / CHUNKS;
+            offsets[..f].partition_point(|&o| o < target)
+        };
         self.chunks = (0..CHUNKS)
             .map(|c| {
-                let owners = c * f / CHUNKS..(c + 1) * f / CHUNKS;
+                let owners = bound(c)..if c + 1 == CHUNKS { f } else { bound(c + 1) };
                 let end = partners[offsets[owners.start]..offsets[owners.end]]
                     .iter()
                     .map(|&j| j as usize)
@@ -593,7 +600,8 @@ mod tests {
     /// within the support once and every fluid–wall pair under both,
     /// while the particles move less than half the skin, without
     /// rebuilding; a larger move rebuilds it. Its places are a permutation
-    /// with the fluid first, and its chunks cover the fluid.
+    /// with the fluid first, and its chunks cover the fluid in a row, each
+    /// with a sixteenth of the pairs to within one owner's.
     #[test]
     fn a_verlet_list_holds_every_pair_until_a_particle_moves_half_its_skin() {
         let domain = Domain {
@@ -637,6 +645,17 @@ mod tests {
             let chunks = list.chunks();
             assert_eq!(chunks[0].owners.start, 0);
             assert_eq!(chunks.last().expect("chunks").owners.end, fluid);
+            // In a row, each of nearly a sixteenth of the pairs: off by
+            // less than one owner's pairs.
+            let total = list.slots(0..fluid).len();
+            let widest = (0..fluid).map(|k| list.slots(k..k + 1).len()).max();
+            for pair in chunks.windows(2) {
+                assert_eq!(pair[0].owners.end, pair[1].owners.start);
+            }
+            for c in chunks {
+                let pairs = list.slots(c.owners.clone()).len();
+                assert!(pairs.abs_diff(total / CHUNKS) <= widest.unwrap_or(0) + 1);
+            }
             for c in chunks {
                 for k in c.owners.clone() {
                     assert!(
