@@ -1,65 +1,41 @@
-//! The sweeps of `operators` in the plane, four pairs at a time in AVX2
-//! vectors: a step spends most of its time here. They ask for AVX2 alone,
-//! which the x86-64 processors of the last decade have, AMD's Zen among
-//! them (which lack AVX-512); on a processor without it the sweep goes
-//! pair by pair.
+//! The momentum sweep of `operators` in the plane, four pairs at a time
+//! in AVX2 vectors: a step spends most of its time here. It asks for AVX2
+//! alone, which the x86-64 processors of the last decade have, AMD's Zen
+//! among them (which lack AVX-512); on a processor without it the sweep
+//! goes pair by pair.
 //!
 //! A place's partners are taken four by four: their bodies (eight
 //! numbers each, `Body<2>`) come in two numbers at a time and are
 //! gathered into one vector per field; the pair terms are
-//! `Terms::momentum_pair`'s and `continuity_pair`'s arithmetic, operation
+//! `Terms::momentum_pair`'s and `diffusion_pair`'s arithmetic, operation
 //! for operation, so that every lane is the number the pair-by-pair sweep
 //! gives; the sums then go in pair by pair, in the same order. The last
-//! one to three partners of a place go pair by pair. The sweeps are the
+//! one to three partners of a place go pair by pair. The sweep gives the
 //! same numbers bit for bit with or without these lanes (tested in
 //! `operators`).
-//!
-//! Each entry point returns false, having done nothing, where it does not
-//! apply: not in the plane, or a processor without those features.
 
 use super::neighbours::Chunk;
-use super::operators::{Body, Sweep};
+use super::operators::{Body, ChunkSums, Sweep};
 
-/// The momentum terms of chunk `c` (`Sweep::momentum`), if it applies.
+/// The momentum terms of chunk `c` into its `sums` (`Sweep::momentum`);
+/// false, having done nothing, where the lanes do not apply: not in the
+/// plane, or a processor without AVX2.
 pub fn momentum<const D: usize>(
     sweep: &Sweep<'_, D>,
     c: &Chunk,
-    acc: &mut [[f64; D]],
-    factors: &mut [[f64; 2]],
+    sums: &mut ChunkSums<'_, D>,
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     if let Some(plane) = avx2::Plane::of(sweep) {
-        let acc = plane_slice_mut(acc);
+        assert_eq!(D, 2);
+        // SAFETY: D = 2, so the types are the same.
+        let sums = unsafe { &mut *(sums as *mut ChunkSums<'_, D>).cast::<ChunkSums<'_, 2>>() };
         // SAFETY: `Plane::of` found the features.
-        unsafe { plane.momentum(c, acc, factors) };
+        unsafe { plane.momentum(c, sums) };
         return true;
     }
-    let _ = (sweep, c, acc, factors);
+    let _ = (sweep, c, sums);
     false
-}
-
-/// The density terms of chunk `c` (`Sweep::density`), if it applies.
-pub fn density<const D: usize>(
-    sweep: &Sweep<'_, D>,
-    c: &Chunk,
-    acc: &mut [f64],
-    factors: &[[f64; 2]],
-) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(plane) = avx2::Plane::of(sweep) {
-        // SAFETY: `Plane::of` found the features.
-        unsafe { plane.density(c, acc, factors) };
-        return true;
-    }
-    let _ = (sweep, c, acc, factors);
-    false
-}
-
-/// `[[f64; D]]` as `[[f64; 2]]`, for D = 2 (checked).
-fn plane_slice_mut<const D: usize>(a: &mut [[f64; D]]) -> &mut [[f64; 2]] {
-    assert_eq!(D, 2);
-    // SAFETY: D = 2, so the types are the same.
-    unsafe { &mut *(a as *mut [[f64; D]] as *mut [[f64; 2]]) }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -178,7 +154,8 @@ mod avx2 {
         }
 
         /// `Terms::momentum_pair` on four partners whose laminar velocity
-        /// is `viscous`: the forces by axis and the factors.
+        /// is `viscous`: the forces and the kernel gradients by axis, and
+        /// Morris's factors.
         #[inline]
         #[target_feature(enable = "avx2")]
         fn momentum_four(
@@ -186,7 +163,7 @@ mod avx2 {
             i: &Body<2>,
             j: &Four,
             viscous: [__m256d; 2],
-        ) -> ([[f64; 4]; 2], [[f64; 4]; 2]) {
+        ) -> ([[f64; 4]; 2], [[f64; 4]; 2], __m256d) {
             let t = self.sweep.terms;
             let splat = _mm256_set1_pd;
             let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
@@ -225,124 +202,27 @@ mod avx2 {
                     mul(laminar, sub(splat(i.velocity[a]), viscous[a])),
                 ))
             });
-            (force, [lanes(f), lanes(shrunk)])
+            let gradient = std::array::from_fn(|a| lanes(mul(f, s[a])));
+            (force, gradient, shrunk)
         }
 
         /// `Sweep::momentum_chunk`, four partners at a time.
         #[target_feature(enable = "avx2")]
-        pub fn momentum(&self, c: &Chunk, acc: &mut [[f64; 2]], factors: &mut [[f64; 2]]) {
-            let (list, bodies) = (self.sweep.list, self.sweep.bodies);
-            let (start, base, fluid) = (
-                c.owners.start,
-                list.slots(c.owners.clone()).start,
-                list.fluid(),
-            );
-            for i in c.owners.clone() {
-                let bi = &bodies[i];
-                let mut own = [0.0; 2];
-                let slots = list.fluid_slots(i);
-                let mut slot = slots.start;
-                while slot + 4 <= slots.end {
-                    let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
-                    let four = load(bodies, j);
-                    let (force, f) = self.momentum_four(bi, &four, four.v);
-                    let masses = lanes(four.mass);
-                    for l in 0..4 {
-                        let mass = masses[l];
-                        let into_j = &mut acc[j[l] - start];
-                        for a in 0..2 {
-                            own[a] += mass * force[a][l];
-                            into_j[a] -= bi.mass * force[a][l];
-                        }
-                        factors[slot + l - base] = [f[0][l], f[1][l]];
-                    }
-                    slot += 4;
-                }
-                let rest = slot..slots.end;
-                let into = Some((&mut *acc, start));
-                self.sweep
-                    .momentum_slots(i, rest, &mut own, into, factors, base);
-                let slots = list.wall_slots(i);
-                let mut slot = slots.start;
-                while slot + 4 <= slots.end {
-                    let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
-                    let four = load(bodies, j);
-                    let viscous = std::array::from_fn(|a| {
-                        _mm256_setr_pd(
-                            self.sweep.mirrored[j[0] - fluid][a],
-                            self.sweep.mirrored[j[1] - fluid][a],
-                            self.sweep.mirrored[j[2] - fluid][a],
-                            self.sweep.mirrored[j[3] - fluid][a],
-                        )
-                    });
-                    let (force, f) = self.momentum_four(bi, &four, viscous);
-                    let masses = lanes(four.mass);
-                    for l in 0..4 {
-                        let mass = masses[l];
-                        for a in 0..2 {
-                            own[a] += mass * force[a][l];
-                        }
-                        factors[slot + l - base] = [f[0][l], f[1][l]];
-                    }
-                    slot += 4;
-                }
-                let rest = slot..slots.end;
-                self.sweep
-                    .momentum_slots(i, rest, &mut own, None, factors, base);
-                for a in 0..2 {
-                    acc[i - start][a] += own[a];
-                }
-            }
-        }
-
-        /// `Terms::continuity_pair` on four partners with their factors
-        /// (four [f, shrunk] pairs from `factors`), and the factors.
-        #[inline]
-        #[target_feature(enable = "avx2")]
-        fn continuity_four(
-            &self,
-            i: &Body<2>,
-            j: &Four,
-            factors: &[[f64; 2]],
-        ) -> (__m256d, __m256d) {
-            let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
-            let s = self.separation(i, j);
-            let dot = add(
-                mul(sub(_mm256_set1_pd(i.velocity[0]), j.v[0]), s[0]),
-                mul(sub(_mm256_set1_pd(i.velocity[1]), j.v[1]), s[1]),
-            );
-            let pairs: &[f64] = factors[..4].as_flattened();
-            // SAFETY: eight f64 from a slice of eight.
-            let (a, b) = unsafe {
-                (
-                    _mm256_loadu_pd(pairs.as_ptr()),
-                    _mm256_loadu_pd(pairs.as_ptr().add(4)),
-                )
-            };
-            // [f0 f2 f1 f3] and [s0 s2 s1 s3], put in order.
-            let f = _mm256_permute4x64_pd(_mm256_unpacklo_pd(a, b), 0b11_01_10_00);
-            let shrunk = _mm256_permute4x64_pd(_mm256_unpackhi_pd(a, b), 0b11_01_10_00);
-            (mul(f, dot), shrunk)
-        }
-
-        /// `Sweep::density_chunk`, four partners at a time.
-        #[target_feature(enable = "avx2")]
-        pub fn density(&self, c: &Chunk, acc: &mut [f64], factors: &[[f64; 2]]) {
+        pub fn momentum(&self, c: &Chunk, sums: &mut ChunkSums<'_, 2>) {
             let (list, bodies, terms) = (self.sweep.list, self.sweep.bodies, self.sweep.terms);
-            let (start, base) = (c.owners.start, list.slots(c.owners.clone()).start);
+            let (fluid, diffusion) = (list.fluid(), terms.diffusion != 0.0);
+            let (mul, sub, splat) = (_mm256_mul_pd, _mm256_sub_pd, _mm256_set1_pd);
             for i in c.owners.clone() {
                 let bi = &bodies[i];
-                let mut own = 0.0;
+                let mut own = ([0.0; 2], 0.0);
                 let slots = list.fluid_slots(i);
                 let mut slot = slots.start;
-                let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
-                let splat = _mm256_set1_pd;
                 while slot + 4 <= slots.end {
                     let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
                     let four = load(bodies, j);
-                    let (continuity, shrunk) =
-                        self.continuity_four(bi, &four, &factors[slot - base..]);
-                    // `Terms::diffusion_pair` on the four.
+                    let (force, gradient, shrunk) = self.momentum_four(bi, &four, four.v);
+                    let masses = lanes(four.mass);
+                    // `Terms::diffusion_pair` on the four, times the masses.
                     let laplacian = mul(splat(terms.diffusion), shrunk);
                     let one = splat(1.0);
                     let to_i = mul(
@@ -353,33 +233,48 @@ mod avx2 {
                         sub(mul(four.density, splat(bi.inverse_density)), one),
                         laplacian,
                     );
-                    let into_i = lanes(mul(four.mass, add(continuity, to_i)));
-                    let into_j = lanes(mul(splat(bi.mass), add(continuity, to_j)));
+                    let (into_i, into_j) = (
+                        lanes(mul(four.mass, to_i)),
+                        lanes(mul(splat(bi.mass), to_j)),
+                    );
                     for l in 0..4 {
-                        own += into_i[l];
-                        acc[j[l] - start] += into_j[l];
+                        let k = j[l] - sums.start;
+                        for a in 0..2 {
+                            own.0[a] += masses[l] * force[a][l];
+                            sums.acc[k][a] -= bi.mass * force[a][l];
+                        }
+                        if diffusion {
+                            own.1 += into_i[l];
+                            sums.rate[k] += into_j[l];
+                        }
+                        sums.gradients[slot + l - sums.base] = [gradient[0][l], gradient[1][l]];
                     }
                     slot += 4;
                 }
-                let rest = slot..slots.end;
-                let into = Some((&mut *acc, start));
                 self.sweep
-                    .density_slots(i, rest, &mut own, into, factors, base);
+                    .momentum_slots(i, slot..slots.end, &mut own, true, sums);
                 let slots = list.wall_slots(i);
                 let mut slot = slots.start;
                 while slot + 4 <= slots.end {
                     let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
                     let four = load(bodies, j);
-                    let (continuity, _) = self.continuity_four(bi, &four, &factors[slot - base..]);
-                    for into_i in lanes(mul(four.mass, continuity)) {
-                        own += into_i;
+                    let viscous = std::array::from_fn(|a| {
+                        let m = |l: usize| self.sweep.mirrored[j[l] - fluid][a];
+                        _mm256_setr_pd(m(0), m(1), m(2), m(3))
+                    });
+                    let (force, gradient, _) = self.momentum_four(bi, &four, viscous);
+                    let masses = lanes(four.mass);
+                    for l in 0..4 {
+                        for a in 0..2 {
+                            own.0[a] += masses[l] * force[a][l];
+                        }
+                        sums.gradients[slot + l - sums.base] = [gradient[0][l], gradient[1][l]];
                     }
                     slot += 4;
                 }
-                let rest = slot..slots.end;
                 self.sweep
-                    .density_slots(i, rest, &mut own, None, factors, base);
-                acc[i - start] += own;
+                    .momentum_slots(i, slot..slots.end, &mut own, false, sums);
+                sums.close(i, own);
             }
         }
     }

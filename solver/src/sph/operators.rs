@@ -150,9 +150,10 @@ impl<const D: usize> Terms<D> {
     /// own for fluid, the mirrored one for a wall): dv_i/dt gains m_j F_ij
     /// from pressure, laminar and bulk viscosity, and for a fluid pair
     /// dv_j/dt gains m_i F_ji = −m_i F_ij (the terms are symmetric in i
-    /// and j times ∇_i W_ij = −∇_j W_ji). With it the pair's factors
-    /// [(dW/dr)/r, (dW/dr)/r · r²/(r² + η²)], which the density terms
-    /// reuse. One division serves 1/r, 1/(r² + η²) and 1/(ρ_i + ρ_j).
+    /// and j times ∇_i W_ij = −∇_j W_ji). With it the pair's kernel
+    /// gradient ∇_i W_ij = (dW/dr)/r x_ij, which the continuity reuses,
+    /// and Morris's factor (dW/dr)/r · r²/(r² + η²), which the diffusion
+    /// takes. One division serves 1/r, 1/(r² + η²) and 1/(ρ_i + ρ_j).
     ///
     /// The AVX2 sweeps (`lanes`) do this arithmetic, operation for
     /// operation, on four pairs at once; any change here is a change
@@ -163,7 +164,7 @@ impl<const D: usize> Terms<D> {
         i: &Body<D>,
         j: &Body<D>,
         viscous_j: &[f64; D],
-    ) -> ([f64; D], [f64; 2]) {
+    ) -> ([f64; D], [f64; D], f64) {
         let s = self.image.separation(&i.position, &j.position);
         let mut r2 = s[0] * s[0];
         let mut approach = (i.velocity[0] - j.velocity[0]) * s[0];
@@ -186,27 +187,27 @@ impl<const D: usize> Terms<D> {
         let laminar = 2.0 * self.viscosity * i.inverse_density * j.inverse_density * shrunk;
         (
             std::array::from_fn(|a| scalar * f * s[a] + laminar * (i.velocity[a] - viscous_j[a])),
-            [f, shrunk],
+            std::array::from_fn(|a| f * s[a]),
+            shrunk,
         )
     }
 
-    /// The continuity pair term (dW/dr)/r v_ij·x_ij, the same for i and j,
-    /// per unit neighbour mass.
+    /// The continuity pair term v_ij·∇_i W_ij, the same for i and j, per
+    /// unit neighbour mass, from the pair's kernel `gradient`.
     #[inline(always)]
-    pub fn continuity_pair(&self, i: &Body<D>, j: &Body<D>, factors: [f64; 2]) -> f64 {
-        let s = self.image.separation(&i.position, &j.position);
-        let mut dot = (i.velocity[0] - j.velocity[0]) * s[0];
-        for (a, s) in s.iter().enumerate().skip(1) {
-            dot += (i.velocity[a] - j.velocity[a]) * s;
+    pub fn continuity_pair(&self, i: &Body<D>, j: &Body<D>, gradient: &[f64; D]) -> f64 {
+        let mut dot = (i.velocity[0] - j.velocity[0]) * gradient[0];
+        for (a, g) in gradient.iter().enumerate().skip(1) {
+            dot += (i.velocity[a] - j.velocity[a]) * g;
         }
-        factors[0] * dot
+        dot
     }
 
-    /// The density diffusion of a fluid pair, for i and for j, per unit
-    /// neighbour mass.
+    /// The density diffusion of a fluid pair with Morris's factor
+    /// `shrunk`, for i and for j, per unit neighbour mass.
     #[inline(always)]
-    pub fn diffusion_pair(&self, i: &Body<D>, j: &Body<D>, factors: [f64; 2]) -> (f64, f64) {
-        let laplacian = self.diffusion * factors[1];
+    pub fn diffusion_pair(&self, i: &Body<D>, j: &Body<D>, shrunk: f64) -> (f64, f64) {
+        let laplacian = self.diffusion * shrunk;
         (
             (i.density * j.inverse_density - 1.0) * laplacian,
             (j.density * i.inverse_density - 1.0) * laplacian,
@@ -246,26 +247,34 @@ impl<'a, const D: usize> Sweep<'a, D> {
     }
 
     /// dv/dt of every fluid place from pressure, laminar and bulk
-    /// viscosity and the body force g into `out` [m/s²], and each pair's
-    /// factors, by slot, into `factors` for `density`; returns the largest
-    /// |dv/dt|. `scratch` keeps the chunks' accumulators from call to call.
-    /// A step runs the same two halves (`momentum_share`, `gather`) within
-    /// its own team.
+    /// viscosity and the body force g into `out` [m/s²]; returns the
+    /// largest |dv/dt|. For `density` it leaves each pair's kernel
+    /// gradient, by slot, in `gradients`, and each chunk's density
+    /// accumulator in `rates` opened with the diffusion, which does not
+    /// depend on the velocities. `scratch` and `rates` keep the chunks'
+    /// accumulators from call to call. A step runs the same two halves
+    /// (`momentum_share`, `gather`) within its own team.
     pub fn momentum(
         &self,
         body_force: [f64; D],
-        factors: &mut Vec<[f64; 2]>,
+        gradients: &mut Vec<[f64; D]>,
         scratch: &mut Vec<Vec<[f64; D]>>,
+        rates: &mut Vec<Vec<f64>>,
         out: &mut Vec<[f64; D]>,
     ) -> f64 {
         let list = self.list;
-        factors.resize(list.partners().len(), [0.0; 2]);
+        gradients.resize(list.partners().len(), [0.0; D]);
         scratch.resize_with(list.chunks().len(), Vec::new);
+        rates.resize_with(list.chunks().len(), Vec::new);
         out.resize(list.fluid(), [0.0; D]);
-        let (factors, scratch, out) =
-            (Shared::new(factors), Shared::new(scratch), Shared::new(out));
+        let (gradients, scratch, rates, out) = (
+            Shared::new(gradients),
+            Shared::new(scratch),
+            Shared::new(rates),
+            Shared::new(out),
+        );
         let largest = team::run(list.parallel(), |team| {
-            self.momentum_share(team, &factors, &scratch);
+            self.momentum_share(team, &gradients, &scratch, &rates);
             team.wait();
             // SAFETY: past the barrier no thread writes the accumulators.
             let sums = unsafe { scratch.read(0..scratch.len()) };
@@ -277,13 +286,15 @@ impl<'a, const D: usize> Sweep<'a, D> {
     }
 
     /// The momentum terms of this thread's share of the chunks, each into
-    /// its accumulator in `scratch`, and their pairs' factors into
-    /// `factors` (by slot): the first half of `momentum`.
+    /// its accumulator in `scratch`, their diffusion into its accumulator
+    /// in `rates`, and their pairs' kernel gradients into `gradients` (by
+    /// slot): the first half of `momentum`.
     pub fn momentum_share(
         &self,
         team: &Team,
-        factors: &Shared<[f64; 2]>,
+        gradients: &Shared<[f64; D]>,
         scratch: &Shared<Vec<[f64; D]>>,
+        rates: &Shared<Vec<f64>>,
     ) {
         let chunks = self.list.chunks();
         let share = team.share(chunks.len());
@@ -293,94 +304,112 @@ impl<'a, const D: usize> Sweep<'a, D> {
             .skip(share.start)
             .take(share.len())
         {
-            // SAFETY: chunk k, its accumulator and its slots are this
+            let slots = self.list.slots(c.owners.clone());
+            // SAFETY: chunk k, its accumulators and its slots are this
             // thread's alone.
-            let (acc, factors) = unsafe {
+            let (acc, rate, gradients) = unsafe {
                 (
                     &mut scratch.write(k..k + 1)[0],
-                    factors.write(self.list.slots(c.owners.clone())),
+                    &mut rates.write(k..k + 1)[0],
+                    gradients.write(slots.clone()),
                 )
             };
+            let reach = c.end - c.owners.start;
             acc.clear();
-            acc.resize(c.end - c.owners.start, [0.0; D]);
-            if self.lanes && super::lanes::momentum(self, c, acc, factors) {
+            acc.resize(reach, [0.0; D]);
+            rate.clear();
+            rate.resize(reach, 0.0);
+            let mut sums = ChunkSums {
+                acc,
+                rate,
+                gradients,
+                start: c.owners.start,
+                base: slots.start,
+            };
+            if self.lanes && super::lanes::momentum(self, c, &mut sums) {
                 continue;
             }
-            self.momentum_chunk(c, acc, factors)
+            self.momentum_chunk(c, &mut sums)
         }
     }
 
-    /// One chunk's momentum terms into its accumulator, pair by pair.
-    fn momentum_chunk(&self, c: &Chunk, acc: &mut [[f64; D]], factors: &mut [[f64; 2]]) {
+    /// One chunk's momentum terms and diffusion into its sums, pair by
+    /// pair.
+    fn momentum_chunk(&self, c: &Chunk, sums: &mut ChunkSums<'_, D>) {
         let list = self.list;
-        let (start, base) = (c.owners.start, list.slots(c.owners.clone()).start);
         for i in c.owners.clone() {
-            let mut own = [0.0; D];
-            let into = (&mut *acc, start);
-            self.momentum_slots(i, list.fluid_slots(i), &mut own, Some(into), factors, base);
-            self.momentum_slots(i, list.wall_slots(i), &mut own, None, factors, base);
-            for a in 0..D {
-                acc[i - start][a] += own[a];
-            }
+            let mut own = ([0.0; D], 0.0);
+            self.momentum_slots(i, list.fluid_slots(i), &mut own, true, sums);
+            self.momentum_slots(i, list.wall_slots(i), &mut own, false, sums);
+            sums.close(i, own);
         }
     }
 
     /// Fluid place i's momentum terms over its partners in `slots`, pair
-    /// by pair: into i's sum `own`, into the partners' accumulators (from
-    /// place `start`) if they are fluid (`into`), and each pair's factors
-    /// into `factors` (from slot `base`).
+    /// by pair: into i's own sums `own` (dv/dt, and dρ/dt from the
+    /// diffusion), into the partners' accumulators in `sums` if they are
+    /// fluid (`fluid`), and each pair's kernel gradient into the sums'
+    /// gradients. The diffusion acts between fluid particles only: across
+    /// a wall the extrapolated density carries the hydrostatic jump, which
+    /// it must not smooth.
     #[inline(always)]
     pub fn momentum_slots(
         &self,
         i: usize,
         slots: std::ops::Range<usize>,
-        own: &mut [f64; D],
-        mut into: Option<(&mut [[f64; D]], usize)>,
-        factors: &mut [[f64; 2]],
-        base: usize,
+        own: &mut ([f64; D], f64),
+        fluid: bool,
+        sums: &mut ChunkSums<'_, D>,
     ) {
-        let (bi, fluid) = (&self.bodies[i], self.list.fluid());
+        let bi = &self.bodies[i];
+        let (walls, diffusion) = (self.list.fluid(), self.terms.diffusion != 0.0);
         for slot in slots {
             let j = self.list.partners()[slot] as usize;
             let bj = &self.bodies[j];
-            let viscous = if j < fluid {
+            let viscous = if fluid {
                 &bj.velocity
             } else {
-                &self.mirrored[j - fluid]
+                &self.mirrored[j - walls]
             };
-            let (force, f) = self.terms.momentum_pair(bi, bj, viscous);
+            let (force, gradient, shrunk) = self.terms.momentum_pair(bi, bj, viscous);
             for a in 0..D {
-                own[a] += bj.mass * force[a];
+                own.0[a] += bj.mass * force[a];
             }
-            if let Some((acc, start)) = &mut into {
+            if fluid {
+                let k = j - sums.start;
                 for a in 0..D {
-                    acc[j - *start][a] -= bi.mass * force[a];
+                    sums.acc[k][a] -= bi.mass * force[a];
+                }
+                if diffusion {
+                    let (to_i, to_j) = self.terms.diffusion_pair(bi, bj, shrunk);
+                    own.1 += bj.mass * to_i;
+                    sums.rate[k] += bi.mass * to_j;
                 }
             }
-            factors[slot - base] = f;
+            sums.gradients[slot - sums.base] = gradient;
         }
     }
 
-    /// dρ/dt of every fluid place from continuity and density diffusion
-    /// into `out` [kg/(m³ s)], with the factors `momentum` left; as
-    /// `momentum`, in two halves (`density_share`, `gather`).
-    pub fn density(&self, factors: &[[f64; 2]], scratch: &mut Vec<Vec<f64>>, out: &mut Vec<f64>) {
+    /// dρ/dt of every fluid place into `out` [kg/(m³ s)]: the continuity,
+    /// from the kernel gradients `momentum` left, added to the chunks'
+    /// accumulators `rates` it opened with the diffusion; as `momentum`,
+    /// in two halves (`density_share`, `gather`).
+    pub fn density(&self, gradients: &[[f64; D]], rates: &mut [Vec<f64>], out: &mut Vec<f64>) {
         let list = self.list;
-        scratch.resize_with(list.chunks().len(), Vec::new);
         out.resize(list.fluid(), 0.0);
-        let (scratch, out) = (Shared::new(scratch), Shared::new(out));
+        let (rates, out) = (Shared::new(rates), Shared::new(out));
         team::run(list.parallel(), |team| {
-            self.density_share(team, factors, &scratch);
+            self.density_share(team, gradients, &rates);
             team.wait();
             // SAFETY: past the barrier no thread writes the accumulators.
-            let sums = unsafe { scratch.read(0..scratch.len()) };
+            let sums = unsafe { rates.read(0..rates.len()) };
             gather(team, list, sums, &out, |_| 0.0);
         });
     }
 
-    /// The density terms of this thread's share of the chunks, each into
-    /// its accumulator in `scratch`: the first half of `density`.
-    pub fn density_share(&self, team: &Team, factors: &[[f64; 2]], scratch: &Shared<Vec<f64>>) {
+    /// The continuity of this thread's share of the chunks, each added to
+    /// its accumulator in `rates`: the first half of `density`.
+    pub fn density_share(&self, team: &Team, gradients: &[[f64; D]], rates: &Shared<Vec<f64>>) {
         let chunks = self.list.chunks();
         let share = team.share(chunks.len());
         for (k, c) in chunks
@@ -390,59 +419,55 @@ impl<'a, const D: usize> Sweep<'a, D> {
             .take(share.len())
         {
             // SAFETY: chunk k's accumulator is this thread's alone.
-            let acc = unsafe { &mut scratch.write(k..k + 1)[0] };
-            acc.clear();
-            acc.resize(c.end - c.owners.start, 0.0);
-            let factors = &factors[self.list.slots(c.owners.clone())];
-            if self.lanes && super::lanes::density(self, c, acc, factors) {
-                continue;
-            }
-            self.density_chunk(c, acc, factors)
+            let acc = unsafe { &mut rates.write(k..k + 1)[0] };
+            let slots = self.list.slots(c.owners.clone());
+            self.density_chunk(c, acc, &gradients[slots.clone()], slots.start)
         }
     }
 
-    /// One chunk's density terms into its accumulator, pair by pair.
-    fn density_chunk(&self, c: &Chunk, acc: &mut [f64], factors: &[[f64; 2]]) {
+    /// One chunk's continuity into its accumulator, pair by pair.
+    fn density_chunk(&self, c: &Chunk, acc: &mut [f64], gradients: &[[f64; D]], base: usize) {
         let list = self.list;
-        let (start, base) = (c.owners.start, list.slots(c.owners.clone()).start);
+        let start = c.owners.start;
         for i in c.owners.clone() {
+            let bi = &self.bodies[i];
             let mut own = 0.0;
-            let into = (&mut *acc, start);
-            self.density_slots(i, list.fluid_slots(i), &mut own, Some(into), factors, base);
-            self.density_slots(i, list.wall_slots(i), &mut own, None, factors, base);
+            for slot in list.fluid_slots(i) {
+                let j = list.partners()[slot] as usize;
+                let bj = &self.bodies[j];
+                let continuity = self.terms.continuity_pair(bi, bj, &gradients[slot - base]);
+                own += bj.mass * continuity;
+                acc[j - start] += bi.mass * continuity;
+            }
+            for slot in list.wall_slots(i) {
+                let bj = &self.bodies[list.partners()[slot] as usize];
+                own += bj.mass * self.terms.continuity_pair(bi, bj, &gradients[slot - base]);
+            }
             acc[i - start] += own;
         }
     }
+}
 
-    /// Fluid place i's density terms over its partners in `slots`, pair by
-    /// pair, as `momentum_slots`: continuity, and between fluid particles
-    /// (`into`) the diffusion. Across a wall the extrapolated density
-    /// carries the hydrostatic jump, which the diffusion must not smooth.
+/// What a chunk's momentum sweep writes: its accumulators of dv/dt and of
+/// the diffusion's dρ/dt over the places from its first owner `start` to
+/// the last its pairs reach, and its pairs' kernel gradients from slot
+/// `base` on.
+pub struct ChunkSums<'s, const D: usize> {
+    pub acc: &'s mut [[f64; D]],
+    pub rate: &'s mut [f64],
+    pub gradients: &'s mut [[f64; D]],
+    pub start: usize,
+    pub base: usize,
+}
+
+impl<const D: usize> ChunkSums<'_, D> {
+    /// Adds owner i's own sums, once its partners are done.
     #[inline(always)]
-    pub fn density_slots(
-        &self,
-        i: usize,
-        slots: std::ops::Range<usize>,
-        own: &mut f64,
-        mut into: Option<(&mut [f64], usize)>,
-        factors: &[[f64; 2]],
-        base: usize,
-    ) {
-        let bi = &self.bodies[i];
-        for slot in slots {
-            let j = self.list.partners()[slot] as usize;
-            let bj = &self.bodies[j];
-            let f = factors[slot - base];
-            let continuity = self.terms.continuity_pair(bi, bj, f);
-            match &mut into {
-                Some((acc, start)) => {
-                    let (to_i, to_j) = self.terms.diffusion_pair(bi, bj, f);
-                    *own += bj.mass * (continuity + to_i);
-                    acc[j - *start] += bi.mass * (continuity + to_j);
-                }
-                None => *own += bj.mass * continuity,
-            }
+    pub fn close(&mut self, i: usize, own: ([f64; D], f64)) {
+        for a in 0..D {
+            self.acc[i - self.start][a] += own.0[a];
         }
+        self.rate[i - self.start] += own.1;
     }
 }
 
@@ -569,9 +594,16 @@ mod tests {
                 terms,
                 lanes,
             };
-            let (mut factors, mut acc, mut rate) = (Vec::new(), Vec::new(), Vec::new());
-            sweep.momentum([0.0; 2], &mut factors, &mut Vec::new(), &mut acc);
-            sweep.density(&factors, &mut Vec::new(), &mut rate);
+            let (mut gradients, mut rates) = (Vec::new(), Vec::new());
+            let (mut acc, mut rate) = (Vec::new(), Vec::new());
+            sweep.momentum(
+                [0.0; 2],
+                &mut gradients,
+                &mut Vec::new(),
+                &mut rates,
+                &mut acc,
+            );
+            sweep.density(&gradients, &mut rates, &mut rate);
             let mut by_index = (vec![[0.0; 2]; self.fluid], vec![0.0; self.fluid]);
             for (k, &i) in list.order()[..self.fluid].iter().enumerate() {
                 by_index.0[i] = acc[k];
@@ -606,16 +638,16 @@ mod tests {
                         }
                         let bj = &bodies[place[j]];
                         let viscous = [self.viscous[j][0], self.viscous[j][1]];
-                        let (force, f) = terms.momentum_pair(bi, bj, &viscous);
+                        let (force, gradient, shrunk) = terms.momentum_pair(bi, bj, &viscous);
                         for a in 0..2 {
                             acc[a] += bj.mass * force[a];
                         }
                         let diffusion = if j < self.fluid {
-                            terms.diffusion_pair(bi, bj, f).0
+                            terms.diffusion_pair(bi, bj, shrunk).0
                         } else {
                             0.0
                         };
-                        rate += bj.mass * (terms.continuity_pair(bi, bj, f) + diffusion);
+                        rate += bj.mass * (terms.continuity_pair(bi, bj, &gradient) + diffusion);
                     }
                     (acc, rate)
                 })
@@ -732,9 +764,20 @@ mod tests {
         let terms = terms(h, &domain, [1.0, 0.2, 0.1, 10.0]);
         let sweep = Sweep::new(&bodies, &mirrored, &list, &terms);
         let c = &list.chunks()[0];
-        let mut acc = vec![[0.0; 2]; c.end - c.owners.start];
-        let mut factors = vec![[0.0; 2]; list.slots(c.owners.clone()).len()];
-        let ran = super::super::lanes::momentum(&sweep, c, &mut acc, &mut factors);
+        let (mut acc, mut rate) = (
+            vec![[0.0; 2]; c.end - c.owners.start],
+            vec![0.0; c.end - c.owners.start],
+        );
+        let slots = list.slots(c.owners.clone());
+        let mut gradients = vec![[0.0; 2]; slots.len()];
+        let mut sums = ChunkSums {
+            acc: &mut acc,
+            rate: &mut rate,
+            gradients: &mut gradients,
+            start: c.owners.start,
+            base: slots.start,
+        };
+        let ran = super::super::lanes::momentum(&sweep, c, &mut sums);
         #[cfg(target_arch = "x86_64")]
         let expected = std::arch::is_x86_feature_detected!("avx2");
         #[cfg(not(target_arch = "x86_64"))]

@@ -165,9 +165,9 @@ pub struct Buffers<const D: usize> {
     walls: Vec<WallState>,
     acceleration: Vec<[f64; D]>,
     density_rate: Vec<f64>,
-    /// Each pair's kernel factors, by slot, from the momentum sweep to the
+    /// Each pair's kernel gradient, by slot, from the momentum sweep to the
     /// density sweep.
-    factors: Vec<[f64; 2]>,
+    gradients: Vec<[f64; D]>,
     momentum_chunks: Vec<Vec<[f64; D]>>,
     density_chunks: Vec<Vec<f64>>,
     /// Each thread's fastest speed and largest |dv/dt|.
@@ -418,8 +418,8 @@ impl Fluid {
     }
 
     /// dv/dt of this thread's share of the fluid places, body force
-    /// included, into the accelerations, leaving the pairs' factors for
-    /// `density_rates`; returns the share's largest |dv/dt|. Waits for the
+    /// included, into the accelerations, leaving the pairs' kernel
+    /// gradients and the diffusion for `density_rates`; returns the share's largest |dv/dt|. Waits for the
     /// team between the sweep and the sums.
     fn accelerations<const D: usize>(
         &self,
@@ -430,7 +430,7 @@ impl Fluid {
     ) -> f64 {
         // SAFETY: nothing writes the bodies in this phase.
         let sweep = unsafe { Self::sweep(list, terms, b) };
-        sweep.momentum_share(team, &b.factors, &b.momentum_chunks);
+        sweep.momentum_share(team, &b.gradients, &b.momentum_chunks, &b.density_chunks);
         team.wait();
         // SAFETY: past the barrier no thread writes the accumulators.
         let sums = unsafe { b.momentum_chunks.read(0..b.momentum_chunks.len()) };
@@ -450,14 +450,14 @@ impl Fluid {
         terms: &Terms<D>,
         b: &Parts<D>,
     ) {
-        // SAFETY: nothing writes the bodies or the factors in this phase.
-        let (sweep, factors) = unsafe {
+        // SAFETY: nothing writes the bodies or the gradients in this phase.
+        let (sweep, gradients) = unsafe {
             (
                 Self::sweep(list, terms, b),
-                b.factors.read(0..b.factors.len()),
+                b.gradients.read(0..b.gradients.len()),
             )
         };
-        sweep.density_share(team, factors, &b.density_chunks);
+        sweep.density_share(team, gradients, &b.density_chunks);
         team.wait();
         // SAFETY: past the barrier no thread writes the accumulators.
         let sums = unsafe { b.density_chunks.read(0..b.density_chunks.len()) };
@@ -812,7 +812,7 @@ struct Parts<'a, const D: usize> {
     walls: Shared<'a, WallState>,
     acceleration: Shared<'a, [f64; D]>,
     density_rate: Shared<'a, f64>,
-    factors: Shared<'a, [f64; 2]>,
+    gradients: Shared<'a, [f64; D]>,
     momentum_chunks: Shared<'a, Vec<[f64; D]>>,
     density_chunks: Shared<'a, Vec<f64>>,
 }
@@ -827,7 +827,7 @@ impl<const D: usize> Buffers<D> {
         self.walls.resize(places - fluid, WallState::default());
         self.acceleration.resize(fluid, [0.0; D]);
         self.density_rate.resize(fluid, 0.0);
-        self.factors.resize(list.partners().len(), [0.0; 2]);
+        self.gradients.resize(list.partners().len(), [0.0; D]);
         self.momentum_chunks
             .resize_with(list.chunks().len(), Vec::new);
         self.density_chunks
@@ -839,7 +839,7 @@ impl<const D: usize> Buffers<D> {
             walls: Shared::new(&mut self.walls),
             acceleration: Shared::new(&mut self.acceleration),
             density_rate: Shared::new(&mut self.density_rate),
-            factors: Shared::new(&mut self.factors),
+            gradients: Shared::new(&mut self.gradients),
             momentum_chunks: Shared::new(&mut self.momentum_chunks),
             density_chunks: Shared::new(&mut self.density_chunks),
         }
