@@ -239,9 +239,10 @@ mod avx2 {
                     );
                     for l in 0..4 {
                         let k = j[l] - sums.start;
-                        for a in 0..2 {
-                            own.0[a] += masses[l] * force[a][l];
-                            sums.acc[k][a] -= bi.mass * force[a][l];
+                        let sums_of_j = own.0.iter_mut().zip(&mut sums.acc[k]);
+                        for ((own, into_j), force) in sums_of_j.zip(&force) {
+                            *own += masses[l] * force[l];
+                            *into_j -= bi.mass * force[l];
                         }
                         if diffusion {
                             own.1 += into_i[l];
@@ -265,8 +266,8 @@ mod avx2 {
                     let (force, gradient, _) = self.momentum_four(bi, &four, viscous);
                     let masses = lanes(four.mass);
                     for l in 0..4 {
-                        for a in 0..2 {
-                            own.0[a] += masses[l] * force[a][l];
+                        for (own, force) in own.0.iter_mut().zip(&force) {
+                            *own += masses[l] * force[l];
                         }
                         sums.gradients[slot + l - sums.base] = [gradient[0][l], gradient[1][l]];
                     }

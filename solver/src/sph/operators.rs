@@ -372,13 +372,13 @@ impl<'a, const D: usize> Sweep<'a, D> {
                 &self.mirrored[j - walls]
             };
             let (force, gradient, shrunk) = self.terms.momentum_pair(bi, bj, viscous);
-            for a in 0..D {
-                own.0[a] += bj.mass * force[a];
+            for (own, force) in own.0.iter_mut().zip(&force) {
+                *own += bj.mass * force;
             }
             if fluid {
                 let k = j - sums.start;
-                for a in 0..D {
-                    sums.acc[k][a] -= bi.mass * force[a];
+                for (into_j, force) in sums.acc[k].iter_mut().zip(&force) {
+                    *into_j -= bi.mass * force;
                 }
                 if diffusion {
                     let (to_i, to_j) = self.terms.diffusion_pair(bi, bj, shrunk);
