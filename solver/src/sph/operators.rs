@@ -298,12 +298,7 @@ impl<'a, const D: usize> Sweep<'a, D> {
     ) {
         let chunks = self.list.chunks();
         let share = team.share(chunks.len());
-        for (k, c) in chunks
-            .iter()
-            .enumerate()
-            .skip(share.start)
-            .take(share.len())
-        {
+        for (k, c) in share.clone().zip(&chunks[share]) {
             let slots = self.list.slots(c.owners.clone());
             // SAFETY: chunk k, its accumulators and its slots are this
             // thread's alone.
@@ -412,12 +407,7 @@ impl<'a, const D: usize> Sweep<'a, D> {
     pub fn density_share(&self, team: &Team, gradients: &[[f64; D]], rates: &Shared<Vec<f64>>) {
         let chunks = self.list.chunks();
         let share = team.share(chunks.len());
-        for (k, c) in chunks
-            .iter()
-            .enumerate()
-            .skip(share.start)
-            .take(share.len())
-        {
+        for (k, c) in share.clone().zip(&chunks[share]) {
             // SAFETY: chunk k's accumulator is this thread's alone.
             let acc = unsafe { &mut rates.write(k..k + 1)[0] };
             let slots = self.list.slots(c.owners.clone());
