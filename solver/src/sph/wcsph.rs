@@ -419,8 +419,9 @@ impl Fluid {
 
     /// dv/dt of this thread's share of the fluid places, body force
     /// included, into the accelerations, leaving the pairs' kernel
-    /// gradients and the diffusion for `density_rates`; returns the share's largest |dv/dt|. Waits for the
-    /// team between the sweep and the sums.
+    /// gradients and the diffusion for `density_rates`; returns the
+    /// share's largest |dv/dt|. Waits for the team between the sweep and
+    /// the sums.
     fn accelerations<const D: usize>(
         &self,
         team: &Team,
