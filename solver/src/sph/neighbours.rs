@@ -259,7 +259,7 @@ pub const CHUNKS: usize = 16;
 /// loops, with the jitter of the slower thread, cost what the second thread
 /// saves. On a 2-core AMD Zen machine (`vv bench`, medians of 3, solve
 /// time per 200 steps) the Poiseuille channel's 112 particles (1,128
-/// pairs) stepped in 5.5 ms alone and 5.5–19 ms on a team, its 352 (3,792
+/// pairs) stepped in 5.5 ms alone and 19 ms (6–24) on a team, its 352 (3,792
 /// pairs) in 17.4 ms alone and 13.2 ms on a team: the bound lies between,
 /// near the geometric mean of the two counts.
 const ONE_THREAD_PAIRS: usize = 2_048;
