@@ -252,8 +252,8 @@ impl<'a, const D: usize> Sweep<'a, D> {
     /// gradient, by slot, in `gradients`, and each chunk's density
     /// accumulator in `rates` opened with the diffusion, which does not
     /// depend on the velocities. `scratch` and `rates` keep the chunks'
-    /// accumulators from call to call. A step runs the same two halves
-    /// (`momentum_share`, `gather`) within its own team.
+    /// accumulators from call to call. A step runs the same on its own
+    /// team (`momentum_in`).
     pub fn momentum(
         &self,
         body_force: [f64; D],
@@ -274,22 +274,37 @@ impl<'a, const D: usize> Sweep<'a, D> {
             Shared::new(out),
         );
         let largest = team::run(list.parallel(), |team| {
-            self.momentum_share(team, &gradients, &scratch, &rates);
-            team.wait();
-            // SAFETY: past the barrier no thread writes the accumulators.
-            let sums = unsafe { scratch.read(0..scratch.len()) };
-            gather(team, list, sums, &out, |a| {
-                finish_acceleration(a, body_force)
-            })
+            self.momentum_in(team, body_force, &gradients, &scratch, &rates, &out)
         });
         largest.into_iter().fold(0.0, f64::max)
+    }
+
+    /// `momentum` on a running team: this thread's share of the chunks'
+    /// terms, a wait for the team, then the sums of this thread's share of
+    /// the places into `out`; returns the share's largest |dv/dt|.
+    pub fn momentum_in(
+        &self,
+        team: &Team,
+        body_force: [f64; D],
+        gradients: &Shared<[f64; D]>,
+        scratch: &Shared<Vec<[f64; D]>>,
+        rates: &Shared<Vec<f64>>,
+        out: &Shared<[f64; D]>,
+    ) -> f64 {
+        self.momentum_share(team, gradients, scratch, rates);
+        team.wait();
+        // SAFETY: past the barrier no thread writes the accumulators.
+        let sums = unsafe { scratch.read(0..scratch.len()) };
+        gather(team, self.list, sums, out, |a| {
+            finish_acceleration(a, body_force)
+        })
     }
 
     /// The momentum terms of this thread's share of the chunks, each into
     /// its accumulator in `scratch`, their diffusion into its accumulator
     /// in `rates`, and their pairs' kernel gradients into `gradients` (by
-    /// slot): the first half of `momentum`.
-    pub fn momentum_share(
+    /// slot): the first half of `momentum_in`.
+    fn momentum_share(
         &self,
         team: &Team,
         gradients: &Shared<[f64; D]>,
@@ -388,23 +403,36 @@ impl<'a, const D: usize> Sweep<'a, D> {
     /// dρ/dt of every fluid place into `out` [kg/(m³ s)]: the continuity,
     /// from the kernel gradients `momentum` left, added to the chunks'
     /// accumulators `rates` it opened with the diffusion; as `momentum`,
-    /// in two halves (`density_share`, `gather`).
+    /// on a team of its own (`density_in`).
     pub fn density(&self, gradients: &[[f64; D]], rates: &mut [Vec<f64>], out: &mut Vec<f64>) {
         let list = self.list;
         out.resize(list.fluid(), 0.0);
         let (rates, out) = (Shared::new(rates), Shared::new(out));
         team::run(list.parallel(), |team| {
-            self.density_share(team, gradients, &rates);
-            team.wait();
-            // SAFETY: past the barrier no thread writes the accumulators.
-            let sums = unsafe { rates.read(0..rates.len()) };
-            gather(team, list, sums, &out, |_| 0.0);
+            self.density_in(team, gradients, &rates, &out)
         });
     }
 
+    /// `density` on a running team: this thread's share of the chunks'
+    /// continuity, a wait for the team, then the sums of this thread's
+    /// share of the places into `out`.
+    pub fn density_in(
+        &self,
+        team: &Team,
+        gradients: &[[f64; D]],
+        rates: &Shared<Vec<f64>>,
+        out: &Shared<f64>,
+    ) {
+        self.density_share(team, gradients, rates);
+        team.wait();
+        // SAFETY: past the barrier no thread writes the accumulators.
+        let sums = unsafe { rates.read(0..rates.len()) };
+        gather(team, self.list, sums, out, |_| 0.0);
+    }
+
     /// The continuity of this thread's share of the chunks, each added to
-    /// its accumulator in `rates`: the first half of `density`.
-    pub fn density_share(&self, team: &Team, gradients: &[[f64; D]], rates: &Shared<Vec<f64>>) {
+    /// its accumulator in `rates`: the first half of `density_in`.
+    fn density_share(&self, team: &Team, gradients: &[[f64; D]], rates: &Shared<Vec<f64>>) {
         let chunks = self.list.chunks();
         let share = team.share(chunks.len());
         for (k, c) in share.clone().zip(&chunks[share]) {
@@ -462,7 +490,7 @@ impl<const D: usize> ChunkSums<'_, D> {
 }
 
 /// Completes a fluid place's dv/dt with the body force g; returns |dv/dt|.
-pub fn finish_acceleration<const D: usize>(a: &mut [f64; D], body_force: [f64; D]) -> f64 {
+fn finish_acceleration<const D: usize>(a: &mut [f64; D], body_force: [f64; D]) -> f64 {
     for (c, g) in a.iter_mut().zip(body_force) {
         *c += g;
     }
@@ -475,7 +503,7 @@ pub fn finish_acceleration<const D: usize>(a: &mut [f64; D], body_force: [f64; D
 /// chunks, chunk by chunk in order: the same sums whatever the team.
 /// `finish` then completes each value in place; the largest number it
 /// returns is returned.
-pub fn gather<T: Copy + Sum>(
+fn gather<T: Copy + Sum>(
     team: &Team,
     list: &VerletList,
     sums: &[Vec<T>],
@@ -501,7 +529,7 @@ pub fn gather<T: Copy + Sum>(
 }
 
 /// What an accumulator adds.
-pub trait Sum {
+trait Sum {
     const ZERO: Self;
     fn add(&mut self, other: &Self);
 }

@@ -31,7 +31,7 @@
 use super::eos::Eos;
 use super::kernel::{Dimension, Kernel};
 use super::neighbours::{Domain, VerletList};
-use super::operators::{Body, Sweep, Terms, finish_acceleration, gather};
+use super::operators::{Body, Sweep, Terms};
 use super::team::{self, Shared, Team};
 use super::walls::{FluidField, Sample, WallState, Walls};
 use thiserror::Error;
@@ -171,7 +171,7 @@ pub struct Buffers<const D: usize> {
     momentum_chunks: Vec<Vec<[f64; D]>>,
     density_chunks: Vec<Vec<f64>>,
     /// Each thread's fastest speed and largest |dv/dt|.
-    slots: Vec<[f64; 2]>,
+    maxima: Vec<[f64; 2]>,
 }
 
 /// The buffers of one dimension, taken out of a workspace and put back.
@@ -431,14 +431,15 @@ impl Fluid {
     ) -> f64 {
         // SAFETY: nothing writes the bodies in this phase.
         let sweep = unsafe { Self::sweep(list, terms, b) };
-        sweep.momentum_share(team, &b.gradients, &b.momentum_chunks, &b.density_chunks);
-        team.wait();
-        // SAFETY: past the barrier no thread writes the accumulators.
-        let sums = unsafe { b.momentum_chunks.read(0..b.momentum_chunks.len()) };
         let g = head(&self.body_force);
-        gather(team, list, sums, &b.acceleration, |a| {
-            finish_acceleration(a, g)
-        })
+        sweep.momentum_in(
+            team,
+            g,
+            &b.gradients,
+            &b.momentum_chunks,
+            &b.density_chunks,
+            &b.acceleration,
+        )
     }
 
     /// dρ/dt of this thread's share of the fluid places into the density
@@ -458,11 +459,7 @@ impl Fluid {
                 b.gradients.read(0..b.gradients.len()),
             )
         };
-        sweep.density_share(team, gradients, &b.density_chunks);
-        team.wait();
-        // SAFETY: past the barrier no thread writes the accumulators.
-        let sums = unsafe { b.density_chunks.read(0..b.density_chunks.len()) };
-        gather(team, list, sums, &b.density_rate, |_| 0.0);
+        sweep.density_in(team, gradients, &b.density_chunks, &b.density_rate);
     }
 
     /// The accelerations and density rates at `state`, with the pressures
@@ -629,8 +626,6 @@ impl Fluid {
         self.refresh_neighbours(state);
         let mut b = Buffers::<D>::take(&mut state.workspace);
         let terms = self.terms::<D>();
-        let mut slots = std::mem::take(&mut b.slots);
-        slots.resize(rayon::current_num_threads(), [0.0; 2]);
         let outcome = {
             let list = &state.neighbour_list;
             let p = Particles::of_fields(
@@ -642,7 +637,6 @@ impl Fluid {
                 &mut state.walls,
             );
             let parts = b.parts(list);
-            let slots = Shared::new(&mut slots);
             team::run(list.parallel(), |team| {
                 let speed = self.prepare_fluid(team, &p, list, &parts);
                 team.wait();
@@ -650,11 +644,13 @@ impl Fluid {
                 team.wait();
                 let acceleration = self.accelerations(team, list, &terms, &parts);
                 // SAFETY: slot `index` is this thread's.
-                unsafe { slots.write(team.index()..team.index() + 1)[0] = [speed, acceleration] };
+                unsafe {
+                    parts.maxima.write(team.index()..team.index() + 1)[0] = [speed, acceleration]
+                };
                 team.wait();
                 // Every thread finds the same step from the same maxima.
-                // SAFETY: past the barrier no thread writes the slots.
-                let (speed, acceleration) = unsafe { slots.read(0..team.threads()) }
+                // SAFETY: past the barrier no thread writes the maxima.
+                let (speed, acceleration) = unsafe { parts.maxima.read(0..team.threads()) }
                     .iter()
                     .fold((0.0, 0.0), |(s, a): (f64, f64), m| {
                         (s.max(m[0]), a.max(m[1]))
@@ -672,7 +668,6 @@ impl Fluid {
                 (dt, self.update(team, step, &p, list, &parts, dt))
             })
         };
-        b.slots = slots;
         Buffers::put(b, &mut state.workspace);
         let dt = outcome[0].0;
         if let Some((id, i)) = outcome.iter().filter_map(|o| o.1).min() {
@@ -816,6 +811,7 @@ struct Parts<'a, const D: usize> {
     gradients: Shared<'a, [f64; D]>,
     momentum_chunks: Shared<'a, Vec<[f64; D]>>,
     density_chunks: Shared<'a, Vec<f64>>,
+    maxima: Shared<'a, [f64; 2]>,
 }
 
 impl<const D: usize> Buffers<D> {
@@ -833,6 +829,7 @@ impl<const D: usize> Buffers<D> {
             .resize_with(list.chunks().len(), Vec::new);
         self.density_chunks
             .resize_with(list.chunks().len(), Vec::new);
+        self.maxima.resize(rayon::current_num_threads(), [0.0; 2]);
         Parts {
             bodies: Shared::new(&mut self.bodies),
             mirrored: Shared::new(&mut self.mirrored),
@@ -843,6 +840,7 @@ impl<const D: usize> Buffers<D> {
             gradients: Shared::new(&mut self.gradients),
             momentum_chunks: Shared::new(&mut self.momentum_chunks),
             density_chunks: Shared::new(&mut self.density_chunks),
+            maxima: Shared::new(&mut self.maxima),
         }
     }
 }
