@@ -63,6 +63,11 @@ mod avx2 {
                     &*(sweep.terms as *const Terms<D> as *const Terms<2>),
                 )
             };
+            let (places, fluid) = (sweep.list.order().len(), sweep.list.fluid());
+            assert!(
+                bodies.len() >= places && mirrored.len() >= places - fluid,
+                "a sweep needs a body for each place and a mirrored velocity for each wall"
+            );
             Some(Plane {
                 sweep: Sweep {
                     bodies,
@@ -93,9 +98,13 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     fn pair_of_fields(bodies: &[Body<2>], j: [usize; 4], k: usize) -> [__m256d; 2] {
         let at = |l: usize| -> *const f64 {
-            let b: *const f64 = (&bodies[j[l]] as *const Body<2>).cast();
-            // SAFETY: `Body<2>` is eight f64 in a row (`repr(C)`), k < 4.
-            unsafe { b.add(2 * k) }
+            debug_assert!(j[l] < bodies.len());
+            // SAFETY: a place has a body (`Plane::momentum_with`), and
+            // `Body<2>` is eight f64 in a row (`repr(C)`), k < 4.
+            unsafe {
+                let b: *const f64 = (bodies.get_unchecked(j[l]) as *const Body<2>).cast();
+                b.add(2 * k)
+            }
         };
         // SAFETY: two f64 from each of four bodies.
         let (even, odd) = unsafe {
@@ -135,14 +144,26 @@ mod avx2 {
         out
     }
 
+    /// Which terms a sweep takes, as the bits of the lanes' const
+    /// parameter: each combination compiles to its own loop, without the
+    /// arithmetic of the terms it leaves out (as `Terms::momentum_pair`
+    /// leaves them out).
+    const WRAP: u8 = 1;
+    const LAMINAR: u8 = 2;
+    const BULK: u8 = 4;
+    const DIFFUSION: u8 = 8;
+
     impl Plane<'_> {
-        /// x_i − x_j on four lanes, minimum image as `Image::wrap`.
+        /// x_i − x_j on four lanes, minimum image as `Image::separation`.
         #[inline]
         #[target_feature(enable = "avx2")]
-        fn separation(&self, i: &Body<2>, j: &Four) -> [__m256d; 2] {
+        fn separation<const TERMS: u8>(&self, i: &Body<2>, j: &Four) -> [__m256d; 2] {
             let image = &self.sweep.terms.image;
             std::array::from_fn(|a| {
                 let d = _mm256_sub_pd(_mm256_set1_pd(i.position[a]), j.x[a]);
+                if TERMS & WRAP == 0 {
+                    return d;
+                }
                 let length = _mm256_set1_pd(image.length[a]);
                 let below = _mm256_cmp_pd(d, _mm256_set1_pd(-image.half[a]), _CMP_LT_OQ);
                 let above = _mm256_cmp_pd(d, _mm256_set1_pd(image.half[a]), _CMP_GT_OQ);
@@ -158,7 +179,7 @@ mod avx2 {
         /// Morris's factors.
         #[inline]
         #[target_feature(enable = "avx2")]
-        fn momentum_four(
+        fn momentum_four<const TERMS: u8>(
             &self,
             i: &Body<2>,
             j: &Four,
@@ -167,13 +188,8 @@ mod avx2 {
             let t = self.sweep.terms;
             let splat = _mm256_set1_pd;
             let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
-            let s = self.separation(i, j);
-            let dv = [
-                sub(splat(i.velocity[0]), j.v[0]),
-                sub(splat(i.velocity[1]), j.v[1]),
-            ];
+            let s = self.separation::<TERMS>(i, j);
             let r2 = add(mul(s[0], s[0]), mul(s[1], s[1]));
-            let approach = add(mul(dv[0], s[0]), mul(dv[1], s[1]));
             let r = _mm256_sqrt_pd(r2);
             let sum = add(splat(i.density), j.density);
             let soft = add(r2, splat(t.softening));
@@ -181,74 +197,123 @@ mod avx2 {
             let f = t.kernel.factors4(r, mul(mul(inverse, soft), sum));
             let inverse_soft = mul(mul(inverse, r), sum);
             let shrunk = mul(mul(f, r2), inverse_soft);
-            let approach = _mm256_min_pd(approach, _mm256_setzero_pd());
-            let pressure = _mm256_xor_pd(add(splat(i.pressure_term), j.pressure_term), splat(-0.0));
-            let bulk = mul(
-                mul(mul(mul(splat(t.bulk), approach), inverse_soft), splat(2.0)),
-                mul(mul(inverse, r), soft),
-            );
-            let scalar = add(pressure, bulk);
-            let laminar = mul(
-                mul(
-                    splat(2.0 * t.viscosity * i.inverse_density),
-                    j.inverse_density,
-                ),
-                shrunk,
-            );
+            let mut scalar =
+                _mm256_xor_pd(add(splat(i.pressure_term), j.pressure_term), splat(-0.0));
+            if TERMS & BULK != 0 {
+                let dv = [
+                    sub(splat(i.velocity[0]), j.v[0]),
+                    sub(splat(i.velocity[1]), j.v[1]),
+                ];
+                let approach = add(mul(dv[0], s[0]), mul(dv[1], s[1]));
+                let approach = _mm256_min_pd(approach, _mm256_setzero_pd());
+                let bulk = mul(
+                    mul(mul(splat(t.bulk), approach), inverse_soft),
+                    mul(mul(inverse, r), soft),
+                );
+                scalar = add(scalar, bulk);
+            }
             let pull = mul(scalar, f);
-            let force = std::array::from_fn(|a| {
-                lanes(add(
-                    mul(pull, s[a]),
-                    mul(laminar, sub(splat(i.velocity[a]), viscous[a])),
-                ))
-            });
+            let mut force = [mul(pull, s[0]), mul(pull, s[1])];
+            if TERMS & LAMINAR != 0 {
+                let laminar = mul(
+                    mul(
+                        splat(2.0 * t.viscosity * i.inverse_density),
+                        j.inverse_density,
+                    ),
+                    shrunk,
+                );
+                for (a, force) in force.iter_mut().enumerate() {
+                    *force = add(*force, mul(laminar, sub(splat(i.velocity[a]), viscous[a])));
+                }
+            }
             let gradient = std::array::from_fn(|a| lanes(mul(f, s[a])));
-            (force, gradient, shrunk)
+            (force.map(|f| lanes(f)), gradient, shrunk)
         }
 
-        /// `Sweep::momentum_chunk`, four partners at a time.
+        /// `Sweep::momentum_chunk`, four partners at a time, in the loop
+        /// compiled for the terms this sweep takes.
         #[target_feature(enable = "avx2")]
         pub fn momentum(&self, c: &Chunk, sums: &mut ChunkSums<'_, 2>) {
+            let t = self.sweep.terms;
+            let terms = u8::from(t.image.periodic) * WRAP
+                | u8::from(t.viscosity != 0.0) * LAMINAR
+                | u8::from(t.bulk != 0.0) * BULK
+                | u8::from(t.diffusion != 0.0) * DIFFUSION;
+            macro_rules! dispatch {
+                ($($bits:literal)*) => {
+                    match terms {
+                        $($bits => self.momentum_with::<$bits>(c, sums),)*
+                        _ => unreachable!("four bits"),
+                    }
+                };
+            }
+            dispatch!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15)
+        }
+
+        /// `momentum` with the terms `TERMS`.
+        ///
+        /// The indices into the bodies, the mirrored velocities, the
+        /// chunk's accumulators and its gradients go unchecked: the list's
+        /// partners are its places, for each of which `Plane::of` found a
+        /// body and each wall place a mirrored velocity; the chunk's pairs
+        /// reach no place past its end, to which its accumulators run; and
+        /// its slots are the gradients' (`Sweep::momentum_share`). The
+        /// checks cost a tenth of the sweep; debug builds keep them.
+        #[target_feature(enable = "avx2")]
+        fn momentum_with<const TERMS: u8>(&self, c: &Chunk, sums: &mut ChunkSums<'_, 2>) {
             let (list, bodies, terms) = (self.sweep.list, self.sweep.bodies, self.sweep.terms);
-            let (fluid, diffusion) = (list.fluid(), terms.diffusion != 0.0);
+            let (fluid, partners) = (list.fluid(), list.partners());
             let (mul, sub, splat) = (_mm256_mul_pd, _mm256_sub_pd, _mm256_set1_pd);
+            debug_assert_eq!(sums.acc.len(), c.end - sums.start);
+            debug_assert_eq!(sums.rate.len(), c.end - sums.start);
+            debug_assert_eq!(sums.gradients.len(), list.slots(c.owners.clone()).len());
+            // SAFETY (all below): see the doc comment.
+            let partner = |slot: usize| unsafe { *partners.get_unchecked(slot) } as usize;
             for i in c.owners.clone() {
                 let bi = &bodies[i];
                 let mut own = ([0.0; 2], 0.0);
                 let slots = list.fluid_slots(i);
                 let mut slot = slots.start;
                 while slot + 4 <= slots.end {
-                    let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
+                    let j: [usize; 4] = std::array::from_fn(|l| partner(slot + l));
                     let four = load(bodies, j);
-                    let (force, gradient, shrunk) = self.momentum_four(bi, &four, four.v);
+                    let (force, gradient, shrunk) = self.momentum_four::<TERMS>(bi, &four, four.v);
                     let masses = lanes(four.mass);
                     // `Terms::diffusion_pair` on the four, times the masses.
-                    let laplacian = mul(splat(terms.diffusion), shrunk);
-                    let one = splat(1.0);
-                    let to_i = mul(
-                        sub(mul(splat(bi.density), four.inverse_density), one),
-                        laplacian,
-                    );
-                    let to_j = mul(
-                        sub(mul(four.density, splat(bi.inverse_density)), one),
-                        laplacian,
-                    );
-                    let (into_i, into_j) = (
-                        lanes(mul(four.mass, to_i)),
-                        lanes(mul(splat(bi.mass), to_j)),
-                    );
+                    let (into_i, into_j) = if TERMS & DIFFUSION != 0 {
+                        let laplacian = mul(splat(terms.diffusion), shrunk);
+                        let one = splat(1.0);
+                        let to_i = mul(
+                            sub(mul(splat(bi.density), four.inverse_density), one),
+                            laplacian,
+                        );
+                        let to_j = mul(
+                            sub(mul(four.density, splat(bi.inverse_density)), one),
+                            laplacian,
+                        );
+                        (
+                            lanes(mul(four.mass, to_i)),
+                            lanes(mul(splat(bi.mass), to_j)),
+                        )
+                    } else {
+                        ([0.0; 4], [0.0; 4])
+                    };
                     for l in 0..4 {
                         let k = j[l] - sums.start;
-                        let sums_of_j = own.0.iter_mut().zip(&mut sums.acc[k]);
-                        for ((own, into_j), force) in sums_of_j.zip(&force) {
+                        debug_assert!(k < sums.acc.len());
+                        let into = unsafe { sums.acc.get_unchecked_mut(k) };
+                        for ((own, into_j), force) in own.0.iter_mut().zip(into).zip(&force) {
                             *own += masses[l] * force[l];
                             *into_j -= bi.mass * force[l];
                         }
-                        if diffusion {
+                        if TERMS & DIFFUSION != 0 {
                             own.1 += into_i[l];
-                            sums.rate[k] += into_j[l];
+                            *unsafe { sums.rate.get_unchecked_mut(k) } += into_j[l];
                         }
-                        sums.gradients[slot + l - sums.base] = [gradient[0][l], gradient[1][l]];
+                        let g = slot + l - sums.base;
+                        debug_assert!(g < sums.gradients.len());
+                        *unsafe { sums.gradients.get_unchecked_mut(g) } =
+                            [gradient[0][l], gradient[1][l]];
                     }
                     slot += 4;
                 }
@@ -257,19 +322,25 @@ mod avx2 {
                 let slots = list.wall_slots(i);
                 let mut slot = slots.start;
                 while slot + 4 <= slots.end {
-                    let j: [usize; 4] = std::array::from_fn(|l| list.partners()[slot + l] as usize);
+                    let j: [usize; 4] = std::array::from_fn(|l| partner(slot + l));
                     let four = load(bodies, j);
                     let viscous = std::array::from_fn(|a| {
-                        let m = |l: usize| self.sweep.mirrored[j[l] - fluid][a];
+                        let m = |l: usize| {
+                            debug_assert!(j[l] - fluid < self.sweep.mirrored.len());
+                            unsafe { self.sweep.mirrored.get_unchecked(j[l] - fluid)[a] }
+                        };
                         _mm256_setr_pd(m(0), m(1), m(2), m(3))
                     });
-                    let (force, gradient, _) = self.momentum_four(bi, &four, viscous);
+                    let (force, gradient, _) = self.momentum_four::<TERMS>(bi, &four, viscous);
                     let masses = lanes(four.mass);
                     for l in 0..4 {
                         for (own, force) in own.0.iter_mut().zip(&force) {
                             *own += masses[l] * force[l];
                         }
-                        sums.gradients[slot + l - sums.base] = [gradient[0][l], gradient[1][l]];
+                        let g = slot + l - sums.base;
+                        debug_assert!(g < sums.gradients.len());
+                        *unsafe { sums.gradients.get_unchecked_mut(g) } =
+                            [gradient[0][l], gradient[1][l]];
                     }
                     slot += 4;
                 }

@@ -68,6 +68,9 @@ pub struct Image<const D: usize> {
     /// Half the length on a periodic axis, infinite on a bounded one.
     pub half: [f64; D],
     pub length: [f64; D],
+    /// Whether any axis is periodic: without one, a separation is the
+    /// plain difference and the sweeps skip the wrap.
+    pub periodic: bool,
 }
 
 impl<const D: usize> Image<D> {
@@ -81,16 +84,22 @@ impl<const D: usize> Image<D> {
                 }
             }),
             length: std::array::from_fn(|a| domain.lengths[a]),
+            periodic: domain.periodic[..D].iter().any(|&p| p),
         }
     }
 
     #[inline(always)]
     pub fn separation(&self, a: &[f64; D], b: &[f64; D]) -> [f64; D] {
-        std::array::from_fn(|k| self.wrap(k, a[k] - b[k]))
+        std::array::from_fn(|k| {
+            let d = a[k] - b[k];
+            if self.periodic { self.wrap(k, d) } else { d }
+        })
     }
 
     /// The minimum image of a difference d along axis k: (d + up) − down,
-    /// with up and down the length or zero, as the AVX2 sweeps compute it.
+    /// with up and down the length or zero, as the AVX2 sweeps compute it
+    /// (on every axis once one is periodic: a bounded axis adds and takes
+    /// zero).
     #[inline(always)]
     pub fn wrap(&self, k: usize, d: f64) -> f64 {
         let up = if d < -self.half[k] {
@@ -113,7 +122,8 @@ impl<const D: usize> Image<D> {
 pub struct Terms<const D: usize> {
     /// μ [Pa s].
     pub viscosity: f64,
-    /// α c0 h, the bulk viscosity's scale (0 turns it off) [m²/s].
+    /// 2 α c0 h, twice the bulk viscosity's scale (0 turns it off), the
+    /// two of ρ̄_ij = (ρ_i + ρ_j)/2 [m²/s].
     pub bulk: f64,
     /// 2 δ h c0, the density diffusion's (0 turns it off) [m²/s].
     pub diffusion: f64,
@@ -137,7 +147,7 @@ impl<const D: usize> Terms<D> {
     ) -> Self {
         Self {
             viscosity,
-            bulk: artificial_viscosity * sound_speed * h,
+            bulk: 2.0 * artificial_viscosity * sound_speed * h,
             diffusion: 2.0 * density_diffusion * h * sound_speed,
             softening: 0.01 * h * h,
             kernel,
@@ -153,7 +163,8 @@ impl<const D: usize> Terms<D> {
     /// and j times ∇_i W_ij = −∇_j W_ji). With it the pair's kernel
     /// gradient ∇_i W_ij = (dW/dr)/r x_ij, which the continuity reuses,
     /// and Morris's factor (dW/dr)/r · r²/(r² + η²), which the diffusion
-    /// takes. One division serves 1/r, 1/(r² + η²) and 1/(ρ_i + ρ_j).
+    /// takes. One division serves 1/r, 1/(r² + η²) and 1/(ρ_i + ρ_j). A
+    /// term whose coefficient is zero is left out, not added as zero.
     ///
     /// The AVX2 sweeps (`lanes`) do this arithmetic, operation for
     /// operation, on four pairs at once; any change here is a change
@@ -167,10 +178,8 @@ impl<const D: usize> Terms<D> {
     ) -> ([f64; D], [f64; D], f64) {
         let s = self.image.separation(&i.position, &j.position);
         let mut r2 = s[0] * s[0];
-        let mut approach = (i.velocity[0] - j.velocity[0]) * s[0];
-        for (a, s) in s.iter().enumerate().skip(1) {
+        for s in s.iter().skip(1) {
             r2 += s * s;
-            approach += (i.velocity[a] - j.velocity[a]) * s;
         }
         let r = r2.sqrt();
         let sum = i.density + j.density;
@@ -179,17 +188,26 @@ impl<const D: usize> Terms<D> {
         let f = self.kernel.factor(r, inverse * soft * sum);
         let inverse_soft = inverse * r * sum;
         let shrunk = f * r2 * inverse_soft;
-        // Π_ij = −α c0 h (v_ij·x_ij)/(r² + η²) / ρ̄_ij for approaching
-        // pairs.
-        let approach = if approach < 0.0 { approach } else { 0.0 };
-        let scalar = -(i.pressure_term + j.pressure_term)
-            + self.bulk * approach * inverse_soft * 2.0 * (inverse * r * soft);
-        let laminar = 2.0 * self.viscosity * i.inverse_density * j.inverse_density * shrunk;
-        (
-            std::array::from_fn(|a| scalar * f * s[a] + laminar * (i.velocity[a] - viscous_j[a])),
-            std::array::from_fn(|a| f * s[a]),
-            shrunk,
-        )
+        let mut scalar = -(i.pressure_term + j.pressure_term);
+        if self.bulk != 0.0 {
+            // Π_ij = −α c0 h (v_ij·x_ij)/(r² + η²) / ρ̄_ij for approaching
+            // pairs.
+            let mut approach = (i.velocity[0] - j.velocity[0]) * s[0];
+            for (a, s) in s.iter().enumerate().skip(1) {
+                approach += (i.velocity[a] - j.velocity[a]) * s;
+            }
+            let approach = if approach < 0.0 { approach } else { 0.0 };
+            scalar += self.bulk * approach * inverse_soft * (inverse * r * soft);
+        }
+        let pull = scalar * f;
+        let mut force: [f64; D] = std::array::from_fn(|a| pull * s[a]);
+        if self.viscosity != 0.0 {
+            let laminar = 2.0 * self.viscosity * i.inverse_density * j.inverse_density * shrunk;
+            for (a, force) in force.iter_mut().enumerate() {
+                *force += laminar * (i.velocity[a] - viscous_j[a]);
+            }
+        }
+        (force, std::array::from_fn(|a| f * s[a]), shrunk)
     }
 
     /// The continuity pair term v_ij·∇_i W_ij, the same for i and j, per
@@ -749,23 +767,44 @@ mod tests {
     /// The AVX lanes give the pair-by-pair sweep's numbers bit for bit, on
     /// the disordered cloud, whose places have from a few to a few tens of
     /// partners, so that full blocks of four and the pairs left over, fluid
-    /// and wall partners, all come in; with periodic images, which the
-    /// lanes wrap by their own selects; with every term on and with
-    /// pressure alone. On a processor without the lanes' features both
-    /// runs take the pair-by-pair path, and the test checks only that it
-    /// is deterministic.
+    /// and wall partners, all come in; for each of the sixteen loops the
+    /// lanes compile, one per set of terms: periodic images (which the
+    /// lanes wrap by their own selects) or none, and each of the laminar
+    /// and bulk viscosities and the diffusion on or off. A varying
+    /// velocity makes the bulk term act wherever pairs approach. On a
+    /// processor without the lanes' features both runs take the
+    /// pair-by-pair path, and the test checks only that it is
+    /// deterministic.
     #[test]
     fn the_lanes_give_the_pair_by_pair_numbers() {
-        let (cloud, domain, h) = disordered();
-        for coefficients in [[1.0, 0.2, 0.1, 10.0], [0.0, 0.0, 0.0, 10.0]] {
-            let terms = terms(h, &domain, coefficients);
-            let bits = |lanes| {
-                let (acc, rate) = cloud.swept(&domain, h, &terms, lanes);
-                let acc = acc.into_iter().flatten().map(f64::to_bits);
-                acc.chain(rate.into_iter().map(f64::to_bits))
-                    .collect::<Vec<_>>()
-            };
-            assert_eq!(bits(true), bits(false), "coefficients {coefficients:?}");
+        let (cloud, periodic, h) = disordered();
+        let bounded = Domain {
+            periodic: [false; 3],
+            ..periodic
+        };
+        for domain in [periodic, bounded] {
+            for on in 0..8 {
+                let coefficient = |bit: usize, value: f64| if on & bit != 0 { value } else { 0.0 };
+                let coefficients = [
+                    coefficient(1, 1.0),
+                    coefficient(2, 0.2),
+                    coefficient(4, 0.1),
+                    10.0,
+                ];
+                let terms = terms(h, &domain, coefficients);
+                let bits = |lanes| {
+                    let (acc, rate) = cloud.swept(&domain, h, &terms, lanes);
+                    let acc = acc.into_iter().flatten().map(f64::to_bits);
+                    acc.chain(rate.into_iter().map(f64::to_bits))
+                        .collect::<Vec<_>>()
+                };
+                assert_eq!(
+                    bits(true),
+                    bits(false),
+                    "coefficients {coefficients:?}, periodic {:?}",
+                    domain.periodic
+                );
+            }
         }
     }
 
