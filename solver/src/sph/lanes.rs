@@ -15,7 +15,7 @@
 //! `operators`).
 
 use super::neighbours::Chunk;
-use super::operators::{Body, ChunkSums, Sweep};
+use super::operators::{Body, ChunkSums, Fours, Sweep, whole_fours};
 
 /// The momentum terms of chunk `c` into its `sums` (`Sweep::momentum`);
 /// false, having done nothing, where the lanes do not apply: not in the
@@ -175,8 +175,8 @@ mod avx2 {
         }
 
         /// `Terms::momentum_pair` on four partners whose laminar velocity
-        /// is `viscous`: the forces and the kernel gradients by axis, and
-        /// Morris's factors.
+        /// is `viscous`: the forces and the kernel gradients, one vector
+        /// per axis, and Morris's factors.
         #[inline]
         #[target_feature(enable = "avx2")]
         fn momentum_four<const TERMS: u8>(
@@ -184,7 +184,7 @@ mod avx2 {
             i: &Body<2>,
             j: &Four,
             viscous: [__m256d; 2],
-        ) -> ([[f64; 4]; 2], [[f64; 4]; 2], __m256d) {
+        ) -> ([__m256d; 2], [__m256d; 2], __m256d) {
             let t = self.sweep.terms;
             let splat = _mm256_set1_pd;
             let (mul, add, sub) = (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd);
@@ -193,9 +193,9 @@ mod avx2 {
             let r = _mm256_sqrt_pd(r2);
             let sum = add(splat(i.density), j.density);
             let soft = add(r2, splat(t.softening));
-            let inverse = _mm256_div_pd(splat(1.0), mul(mul(r, soft), sum));
-            let f = t.kernel.factors4(r, mul(mul(inverse, soft), sum));
-            let inverse_soft = mul(mul(inverse, r), sum);
+            let inverse = _mm256_div_pd(splat(1.0), mul(mul(r2, soft), sum));
+            let f = t.kernel.factors4(r, mul(mul(mul(inverse, soft), sum), r));
+            let inverse_soft = mul(mul(inverse, r2), sum);
             let shrunk = mul(mul(f, r2), inverse_soft);
             let mut scalar =
                 _mm256_xor_pd(add(splat(i.pressure_term), j.pressure_term), splat(-0.0));
@@ -208,7 +208,7 @@ mod avx2 {
                 let approach = _mm256_min_pd(approach, _mm256_setzero_pd());
                 let bulk = mul(
                     mul(mul(splat(t.bulk), approach), inverse_soft),
-                    mul(mul(inverse, r), soft),
+                    mul(mul(inverse, r2), soft),
                 );
                 scalar = add(scalar, bulk);
             }
@@ -226,8 +226,7 @@ mod avx2 {
                     *force = add(*force, mul(laminar, sub(splat(i.velocity[a]), viscous[a])));
                 }
             }
-            let gradient = std::array::from_fn(|a| lanes(mul(f, s[a])));
-            (force.map(|f| lanes(f)), gradient, shrunk)
+            (force, [mul(f, s[0]), mul(f, s[1])], shrunk)
         }
 
         /// `Sweep::momentum_chunk`, four partners at a time, in the loop
@@ -250,7 +249,10 @@ mod avx2 {
             dispatch!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15)
         }
 
-        /// `momentum` with the terms `TERMS`.
+        /// `momentum` with the terms `TERMS`: each owner's fluid and then
+        /// wall partners four at a time, its own sums in four lanes
+        /// (`Fours`), then the one to three left of each run, pair by pair
+        /// (`Sweep::momentum_chunk`, whose order this is).
         ///
         /// The indices into the bodies, the mirrored velocities, the
         /// chunk's accumulators and its gradients go unchecked: the list's
@@ -263,24 +265,33 @@ mod avx2 {
         fn momentum_with<const TERMS: u8>(&self, c: &Chunk, sums: &mut ChunkSums<'_, 2>) {
             let (list, bodies, terms) = (self.sweep.list, self.sweep.bodies, self.sweep.terms);
             let (fluid, partners) = (list.fluid(), list.partners());
-            let (mul, sub, splat) = (_mm256_mul_pd, _mm256_sub_pd, _mm256_set1_pd);
+            let (mul, add, sub, splat) =
+                (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_set1_pd);
             debug_assert_eq!(sums.acc.len(), c.end - sums.start);
             debug_assert_eq!(sums.rate.len(), c.end - sums.start);
             debug_assert_eq!(sums.gradients.len(), list.slots(c.owners.clone()).len());
             // SAFETY (all below): see the doc comment.
             let partner = |slot: usize| unsafe { *partners.get_unchecked(slot) } as usize;
+            let gradient_at = |sums: &mut ChunkSums<'_, 2>, slot: usize| {
+                let g = slot - sums.base;
+                debug_assert!(g < sums.gradients.len());
+                unsafe { sums.gradients.get_unchecked_mut(g) }.as_mut_ptr()
+            };
             for i in c.owners.clone() {
                 let bi = &bodies[i];
-                let mut own = ([0.0; 2], 0.0);
-                let slots = list.fluid_slots(i);
-                let mut slot = slots.start;
-                while slot + 4 <= slots.end {
+                let (fluid_slots, wall_slots) = (list.fluid_slots(i), list.wall_slots(i));
+                let (fluid_fours, wall_fours) =
+                    (whole_fours(&fluid_slots), whole_fours(&wall_slots));
+                let mut own = [_mm256_setzero_pd(); 3];
+                for slot in fluid_fours.clone().step_by(4) {
                     let j: [usize; 4] = std::array::from_fn(|l| partner(slot + l));
                     let four = load(bodies, j);
                     let (force, gradient, shrunk) = self.momentum_four::<TERMS>(bi, &four, four.v);
-                    let masses = lanes(four.mass);
+                    for a in 0..2 {
+                        own[a] = add(own[a], mul(four.mass, force[a]));
+                    }
                     // `Terms::diffusion_pair` on the four, times the masses.
-                    let (into_i, into_j) = if TERMS & DIFFUSION != 0 {
+                    let into_j = if TERMS & DIFFUSION != 0 {
                         let laplacian = mul(splat(terms.diffusion), shrunk);
                         let one = splat(1.0);
                         let to_i = mul(
@@ -291,37 +302,28 @@ mod avx2 {
                             sub(mul(four.density, splat(bi.inverse_density)), one),
                             laplacian,
                         );
-                        (
-                            lanes(mul(four.mass, to_i)),
-                            lanes(mul(splat(bi.mass), to_j)),
-                        )
+                        own[2] = add(own[2], mul(four.mass, to_i));
+                        lanes(mul(splat(bi.mass), to_j))
                     } else {
-                        ([0.0; 4], [0.0; 4])
+                        [0.0; 4]
                     };
+                    let pulls =
+                        by_lane(mul(splat(bi.mass), force[0]), mul(splat(bi.mass), force[1]));
+                    let gradients = by_lane(gradient[0], gradient[1]);
                     for l in 0..4 {
                         let k = j[l] - sums.start;
                         debug_assert!(k < sums.acc.len());
-                        let into = unsafe { sums.acc.get_unchecked_mut(k) };
-                        for ((own, into_j), force) in own.0.iter_mut().zip(into).zip(&force) {
-                            *own += masses[l] * force[l];
-                            *into_j -= bi.mass * force[l];
+                        let into = unsafe { sums.acc.get_unchecked_mut(k) }.as_mut_ptr();
+                        unsafe {
+                            _mm_storeu_pd(into, _mm_sub_pd(_mm_loadu_pd(into), pulls[l]));
+                            _mm_storeu_pd(gradient_at(sums, slot + l), gradients[l]);
                         }
                         if TERMS & DIFFUSION != 0 {
-                            own.1 += into_i[l];
                             *unsafe { sums.rate.get_unchecked_mut(k) } += into_j[l];
                         }
-                        let g = slot + l - sums.base;
-                        debug_assert!(g < sums.gradients.len());
-                        *unsafe { sums.gradients.get_unchecked_mut(g) } =
-                            [gradient[0][l], gradient[1][l]];
                     }
-                    slot += 4;
                 }
-                self.sweep
-                    .momentum_slots(i, slot..slots.end, &mut own, true, sums);
-                let slots = list.wall_slots(i);
-                let mut slot = slots.start;
-                while slot + 4 <= slots.end {
+                for slot in wall_fours.clone().step_by(4) {
                     let j: [usize; 4] = std::array::from_fn(|l| partner(slot + l));
                     let four = load(bodies, j);
                     let viscous = std::array::from_fn(|a| {
@@ -332,22 +334,39 @@ mod avx2 {
                         _mm256_setr_pd(m(0), m(1), m(2), m(3))
                     });
                     let (force, gradient, _) = self.momentum_four::<TERMS>(bi, &four, viscous);
-                    let masses = lanes(four.mass);
-                    for l in 0..4 {
-                        for (own, force) in own.0.iter_mut().zip(&force) {
-                            *own += masses[l] * force[l];
-                        }
-                        let g = slot + l - sums.base;
-                        debug_assert!(g < sums.gradients.len());
-                        *unsafe { sums.gradients.get_unchecked_mut(g) } =
-                            [gradient[0][l], gradient[1][l]];
+                    for a in 0..2 {
+                        own[a] = add(own[a], mul(four.mass, force[a]));
                     }
-                    slot += 4;
+                    let gradients = by_lane(gradient[0], gradient[1]);
+                    for (l, g) in gradients.into_iter().enumerate() {
+                        unsafe { _mm_storeu_pd(gradient_at(sums, slot + l), g) };
+                    }
                 }
-                self.sweep
-                    .momentum_slots(i, slot..slots.end, &mut own, false, sums);
+                let mut fours = Fours::<2>::new();
+                let own = own.map(|v| lanes(v));
+                for (l, four) in fours.0.iter_mut().enumerate() {
+                    *four = ([own[0][l], own[1][l]], own[2][l]);
+                }
+                let mut own = fours.total();
+                let sweep = &self.sweep;
+                sweep.momentum_slots(i, fluid_fours.end..fluid_slots.end, &mut own, true, sums);
+                sweep.momentum_slots(i, wall_fours.end..wall_slots.end, &mut own, false, sums);
                 sums.close(i, own);
             }
         }
+    }
+
+    /// Lane l's numbers of the vectors `a` and `b`, [a_l, b_l], for l = 0
+    /// to 3: two unpacks and two 128-bit halves, no lane-crossing shuffle.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn by_lane(a: __m256d, b: __m256d) -> [__m128d; 4] {
+        let (even, odd) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+        [
+            _mm256_castpd256_pd128(even),
+            _mm256_castpd256_pd128(odd),
+            _mm256_extractf128_pd::<1>(even),
+            _mm256_extractf128_pd::<1>(odd),
+        ]
     }
 }

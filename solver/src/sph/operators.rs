@@ -163,8 +163,11 @@ impl<const D: usize> Terms<D> {
     /// and j times ∇_i W_ij = −∇_j W_ji). With it the pair's kernel
     /// gradient ∇_i W_ij = (dW/dr)/r x_ij, which the continuity reuses,
     /// and Morris's factor (dW/dr)/r · r²/(r² + η²), which the diffusion
-    /// takes. One division serves 1/r, 1/(r² + η²) and 1/(ρ_i + ρ_j). A
-    /// term whose coefficient is zero is left out, not added as zero.
+    /// takes. One division serves 1/r, 1/(r² + η²) and 1/(ρ_i + ρ_j); it
+    /// divides by r² rather than r, so that it runs beside the square root
+    /// instead of after it, which shortens a pair's longest chain of
+    /// operations by a third. A term whose coefficient is zero is left
+    /// out, not added as zero.
     ///
     /// The AVX2 sweeps (`lanes`) do this arithmetic, operation for
     /// operation, on four pairs at once; any change here is a change
@@ -184,9 +187,10 @@ impl<const D: usize> Terms<D> {
         let r = r2.sqrt();
         let sum = i.density + j.density;
         let soft = r2 + self.softening;
-        let inverse = 1.0 / (r * soft * sum);
-        let f = self.kernel.factor(r, inverse * soft * sum);
-        let inverse_soft = inverse * r * sum;
+        // 1/(r² (r² + η²)(ρ_i + ρ_j)), which need not wait for the root.
+        let inverse = 1.0 / (r2 * soft * sum);
+        let f = self.kernel.factor(r, inverse * soft * sum * r);
+        let inverse_soft = inverse * r2 * sum;
         let shrunk = f * r2 * inverse_soft;
         let mut scalar = -(i.pressure_term + j.pressure_term);
         if self.bulk != 0.0 {
@@ -197,7 +201,7 @@ impl<const D: usize> Terms<D> {
                 approach += (i.velocity[a] - j.velocity[a]) * s;
             }
             let approach = if approach < 0.0 { approach } else { 0.0 };
-            scalar += self.bulk * approach * inverse_soft * (inverse * r * soft);
+            scalar += self.bulk * approach * inverse_soft * (inverse * r2 * soft);
         }
         let pull = scalar * f;
         let mut force: [f64; D] = std::array::from_fn(|a| pull * s[a]);
@@ -362,13 +366,24 @@ impl<'a, const D: usize> Sweep<'a, D> {
     }
 
     /// One chunk's momentum terms and diffusion into its sums, pair by
-    /// pair.
+    /// pair, in the order the lanes take them. An owner's fluid partners
+    /// and then its wall partners go in whole fours, each partner into
+    /// the lane of its place in its four (`Fours`), and the one to three
+    /// left of each run after the lanes' total, one by one.
     fn momentum_chunk(&self, c: &Chunk, sums: &mut ChunkSums<'_, D>) {
         let list = self.list;
         for i in c.owners.clone() {
-            let mut own = ([0.0; D], 0.0);
-            self.momentum_slots(i, list.fluid_slots(i), &mut own, true, sums);
-            self.momentum_slots(i, list.wall_slots(i), &mut own, false, sums);
+            let (fluid, walls) = (list.fluid_slots(i), list.wall_slots(i));
+            let (fluid_fours, wall_fours) = (whole_fours(&fluid), whole_fours(&walls));
+            let mut fours = Fours::<D>::new();
+            for (runs, fluid) in [(fluid_fours.clone(), true), (wall_fours.clone(), false)] {
+                for (n, slot) in runs.enumerate() {
+                    self.momentum_slots(i, slot..slot + 1, &mut fours.0[n % 4], fluid, sums);
+                }
+            }
+            let mut own = fours.total();
+            self.momentum_slots(i, fluid_fours.end..fluid.end, &mut own, true, sums);
+            self.momentum_slots(i, wall_fours.end..walls.end, &mut own, false, sums);
             sums.close(i, own);
         }
     }
@@ -385,7 +400,7 @@ impl<'a, const D: usize> Sweep<'a, D> {
         &self,
         i: usize,
         slots: std::ops::Range<usize>,
-        own: &mut ([f64; D], f64),
+        own: &mut Own<D>,
         fluid: bool,
         sums: &mut ChunkSums<'_, D>,
     ) {
@@ -499,12 +514,41 @@ pub struct ChunkSums<'s, const D: usize> {
 impl<const D: usize> ChunkSums<'_, D> {
     /// Adds owner i's own sums, once its partners are done.
     #[inline(always)]
-    pub fn close(&mut self, i: usize, own: ([f64; D], f64)) {
+    pub fn close(&mut self, i: usize, own: Own<D>) {
         for a in 0..D {
             self.acc[i - self.start][a] += own.0[a];
         }
         self.rate[i - self.start] += own.1;
     }
+}
+
+/// An owner's own sums while its partners go: dv/dt, and dρ/dt from the
+/// diffusion.
+pub type Own<const D: usize> = ([f64; D], f64);
+
+/// An owner's own sums over its whole fours of partners, by lane: the
+/// partner at offset n of a run adds into lane n mod 4, as the AVX2 lanes
+/// add it, and the lanes then total ((0 + 1) + (2 + 3)), as the lanes do.
+pub struct Fours<const D: usize>(pub [Own<D>; 4]);
+
+impl<const D: usize> Fours<D> {
+    pub fn new() -> Self {
+        Self([([0.0; D], 0.0); 4])
+    }
+
+    #[inline(always)]
+    pub fn total(&self) -> Own<D> {
+        let [a, b, c, d] = &self.0;
+        (
+            std::array::from_fn(|k| (a.0[k] + b.0[k]) + (c.0[k] + d.0[k])),
+            (a.1 + b.1) + (c.1 + d.1),
+        )
+    }
+}
+
+/// The slots of a run that fill whole fours, from its start.
+pub fn whole_fours(slots: &std::ops::Range<usize>) -> std::ops::Range<usize> {
+    slots.start..slots.start + slots.len() / 4 * 4
 }
 
 /// Completes a fluid place's dv/dt with the body force g; returns |dv/dt|.
