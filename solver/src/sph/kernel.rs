@@ -132,8 +132,10 @@ impl Radial {
     /// multiplies x_ij by. Written without branches on q, which a step's
     /// pairs take in no predictable order (a sixth of a Verlet list lies
     /// beyond the support, where it is zero): the cubic spline's
-    /// f′(q) = 3 (1 − q)₊² − ¾ (2 − q)₊², Wendland C2's f′(q)/q = −5 (1 − q/2)₊³
-    /// (in 1-D −3 (1 − q/2)₊²), which needs no 1/r. `factors4` is the same
+    /// f′(q) = 3 (1 − q)₊² − ¾ (2 − q)₊², taken as ¾ (2u − t)(2u + t) with
+    /// u = (1 − q)₊ and t = (2 − q)₊, one multiplication where the squares
+    /// take four; Wendland C2's f′(q)/q = −5 (1 − q/2)₊³ (in 1-D
+    /// −3 (1 − q/2)₊²), which needs no 1/r. `factors4` is the same
     /// arithmetic on four lanes.
     #[inline(always)]
     pub fn factor(&self, r: f64, inverse_r: f64) -> f64 {
@@ -141,7 +143,7 @@ impl Radial {
             (Kernel::CubicSpline, _) => {
                 let q = r * self.inverse_h;
                 let (t, u) = (positive(2.0 - q), positive(1.0 - q));
-                self.gradient_scale * (3.0 * u * u - 0.75 * t * t) * inverse_r
+                0.75 * self.gradient_scale * ((u + u - t) * (u + u + t)) * inverse_r
             }
             (Kernel::WendlandC2, Dimension::One) => {
                 let t = positive(1.0 - 0.5 * r * self.inverse_h);
@@ -175,11 +177,12 @@ impl Radial {
                 let q = _mm256_mul_pd(r, splat(self.inverse_h));
                 let t = positive(_mm256_sub_pd(splat(2.0), q));
                 let u = positive(_mm256_sub_pd(splat(1.0), q));
-                let shape = _mm256_sub_pd(
-                    _mm256_mul_pd(_mm256_mul_pd(splat(3.0), u), u),
-                    _mm256_mul_pd(_mm256_mul_pd(splat(0.75), t), t),
-                );
-                _mm256_mul_pd(_mm256_mul_pd(splat(self.gradient_scale), shape), inverse_r)
+                let twice = _mm256_add_pd(u, u);
+                let shape = _mm256_mul_pd(_mm256_sub_pd(twice, t), _mm256_add_pd(twice, t));
+                _mm256_mul_pd(
+                    _mm256_mul_pd(splat(0.75 * self.gradient_scale), shape),
+                    inverse_r,
+                )
             }
             (Kernel::WendlandC2, dim) => {
                 let half_q = _mm256_mul_pd(_mm256_mul_pd(splat(0.5), r), splat(self.inverse_h));

@@ -193,10 +193,11 @@ mod avx2 {
             let r = _mm256_sqrt_pd(r2);
             let sum = add(splat(i.density), j.density);
             let soft = add(r2, splat(t.softening));
-            let inverse = _mm256_div_pd(splat(1.0), mul(mul(r2, soft), sum));
-            let f = t.kernel.factors4(r, mul(mul(mul(inverse, soft), sum), r));
-            let inverse_soft = mul(mul(inverse, r2), sum);
-            let shrunk = mul(mul(f, r2), inverse_soft);
+            let both = mul(soft, sum);
+            let inverse = _mm256_div_pd(splat(1.0), mul(r2, both));
+            let f = t.kernel.factors4(r, mul(mul(inverse, both), r));
+            let inverse_both = mul(inverse, r2);
+            let shrunk = mul(mul(f, r2), mul(inverse_both, sum));
             let mut scalar =
                 _mm256_xor_pd(add(splat(i.pressure_term), j.pressure_term), splat(-0.0));
             if TERMS & BULK != 0 {
@@ -206,10 +207,7 @@ mod avx2 {
                 ];
                 let approach = add(mul(dv[0], s[0]), mul(dv[1], s[1]));
                 let approach = _mm256_min_pd(approach, _mm256_setzero_pd());
-                let bulk = mul(
-                    mul(mul(splat(t.bulk), approach), inverse_soft),
-                    mul(mul(inverse, r2), soft),
-                );
+                let bulk = mul(mul(splat(t.bulk), approach), inverse_both);
                 scalar = add(scalar, bulk);
             }
             let pull = mul(scalar, f);

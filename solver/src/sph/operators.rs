@@ -187,11 +187,13 @@ impl<const D: usize> Terms<D> {
         let r = r2.sqrt();
         let sum = i.density + j.density;
         let soft = r2 + self.softening;
+        let both = soft * sum;
         // 1/(r² (r² + η²)(ρ_i + ρ_j)), which need not wait for the root.
-        let inverse = 1.0 / (r2 * soft * sum);
-        let f = self.kernel.factor(r, inverse * soft * sum * r);
-        let inverse_soft = inverse * r2 * sum;
-        let shrunk = f * r2 * inverse_soft;
+        let inverse = 1.0 / (r2 * both);
+        let f = self.kernel.factor(r, inverse * both * r);
+        // 1/((r² + η²)(ρ_i + ρ_j)).
+        let inverse_both = inverse * r2;
+        let shrunk = f * r2 * (inverse_both * sum);
         let mut scalar = -(i.pressure_term + j.pressure_term);
         if self.bulk != 0.0 {
             // Π_ij = −α c0 h (v_ij·x_ij)/(r² + η²) / ρ̄_ij for approaching
@@ -201,7 +203,7 @@ impl<const D: usize> Terms<D> {
                 approach += (i.velocity[a] - j.velocity[a]) * s;
             }
             let approach = if approach < 0.0 { approach } else { 0.0 };
-            scalar += self.bulk * approach * inverse_soft * (inverse * r2 * soft);
+            scalar += self.bulk * approach * inverse_both;
         }
         let pull = scalar * f;
         let mut force: [f64; D] = std::array::from_fn(|a| pull * s[a]);
