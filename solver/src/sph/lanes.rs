@@ -9,13 +9,17 @@
 //! gathered into one vector per field; the pair terms are
 //! `Terms::momentum_pair`'s and `diffusion_pair`'s arithmetic, operation
 //! for operation, so that every lane is the number the pair-by-pair sweep
-//! gives; the sums then go in pair by pair, in the same order. The last
-//! one to three partners of a place go pair by pair. The sweep gives the
-//! same numbers bit for bit with or without these lanes (tested in
-//! `operators`).
+//! gives. The place's own sums add in the four lanes, its partners' sums
+//! pair by pair; the one to three partners left of a run wait for three
+//! more, from the next places, and go four at a time with their owners in
+//! the lanes too. The pair-by-pair sweep keeps this order
+//! (`Sweep::momentum_chunk`), so the two give the same numbers bit for
+//! bit (tested in `operators`). The loop is compiled once for each set of
+//! terms a sweep can take, so that none does the arithmetic of a term it
+//! leaves out.
 
 use super::neighbours::Chunk;
-use super::operators::{Body, ChunkSums, Fours, Sweep, whole_fours};
+use super::operators::{Body, ChunkSums, Fours, Leftovers, Sweep, whole_fours};
 
 /// The momentum terms of chunk `c` into its `sums` (`Sweep::momentum`);
 /// false, having done nothing, where the lanes do not apply: not in the
@@ -90,6 +94,25 @@ mod avx2 {
         mass: __m256d,
     }
 
+    impl Four {
+        /// One body on all four lanes. A loop makes it where it uses it:
+        /// its broadcasts then read the body there and hold no registers
+        /// across the loop.
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        fn splat(b: &Body<2>) -> Four {
+            let splat = _mm256_set1_pd;
+            Four {
+                x: [splat(b.position[0]), splat(b.position[1])],
+                v: [splat(b.velocity[0]), splat(b.velocity[1])],
+                density: splat(b.density),
+                inverse_density: splat(b.inverse_density),
+                pressure_term: splat(b.pressure_term),
+                mass: splat(b.mass),
+            }
+        }
+    }
+
     /// Field pair k (numbers 2k and 2k + 1 of each body) of bodies `j`,
     /// as one vector per field: [a0 a1 a2 a3] and [b0 b1 b2 b3]. Two
     /// 128-bit loads per vector and one unpack per field: no lane-crossing
@@ -157,10 +180,10 @@ mod avx2 {
         /// x_i − x_j on four lanes, minimum image as `Image::separation`.
         #[inline]
         #[target_feature(enable = "avx2")]
-        fn separation<const TERMS: u8>(&self, i: &Body<2>, j: &Four) -> [__m256d; 2] {
+        fn separation<const TERMS: u8>(&self, i: &Four, j: &Four) -> [__m256d; 2] {
             let image = &self.sweep.terms.image;
             std::array::from_fn(|a| {
-                let d = _mm256_sub_pd(_mm256_set1_pd(i.position[a]), j.x[a]);
+                let d = _mm256_sub_pd(i.x[a], j.x[a]);
                 if TERMS & WRAP == 0 {
                     return d;
                 }
@@ -181,7 +204,7 @@ mod avx2 {
         #[target_feature(enable = "avx2")]
         fn momentum_four<const TERMS: u8>(
             &self,
-            i: &Body<2>,
+            i: &Four,
             j: &Four,
             viscous: [__m256d; 2],
         ) -> ([__m256d; 2], [__m256d; 2], __m256d) {
@@ -191,20 +214,16 @@ mod avx2 {
             let s = self.separation::<TERMS>(i, j);
             let r2 = add(mul(s[0], s[0]), mul(s[1], s[1]));
             let r = _mm256_sqrt_pd(r2);
-            let sum = add(splat(i.density), j.density);
+            let sum = add(i.density, j.density);
             let soft = add(r2, splat(t.softening));
             let both = mul(soft, sum);
             let inverse = _mm256_div_pd(splat(1.0), mul(r2, both));
             let f = t.kernel.factors4(r, mul(mul(inverse, both), r));
             let inverse_both = mul(inverse, r2);
             let shrunk = mul(mul(f, r2), mul(inverse_both, sum));
-            let mut scalar =
-                _mm256_xor_pd(add(splat(i.pressure_term), j.pressure_term), splat(-0.0));
+            let mut scalar = _mm256_xor_pd(add(i.pressure_term, j.pressure_term), splat(-0.0));
             if TERMS & BULK != 0 {
-                let dv = [
-                    sub(splat(i.velocity[0]), j.v[0]),
-                    sub(splat(i.velocity[1]), j.v[1]),
-                ];
+                let dv = [sub(i.v[0], j.v[0]), sub(i.v[1], j.v[1])];
                 let approach = add(mul(dv[0], s[0]), mul(dv[1], s[1]));
                 let approach = _mm256_min_pd(approach, _mm256_setzero_pd());
                 let bulk = mul(mul(splat(t.bulk), approach), inverse_both);
@@ -215,13 +234,13 @@ mod avx2 {
             if TERMS & LAMINAR != 0 {
                 let laminar = mul(
                     mul(
-                        splat(2.0 * t.viscosity * i.inverse_density),
+                        mul(splat(2.0 * t.viscosity), i.inverse_density),
                         j.inverse_density,
                     ),
                     shrunk,
                 );
                 for (a, force) in force.iter_mut().enumerate() {
-                    *force = add(*force, mul(laminar, sub(splat(i.velocity[a]), viscous[a])));
+                    *force = add(*force, mul(laminar, sub(i.v[a], viscous[a])));
                 }
             }
             (force, [mul(f, s[0]), mul(f, s[1])], shrunk)
@@ -232,10 +251,11 @@ mod avx2 {
         #[target_feature(enable = "avx2")]
         pub fn momentum(&self, c: &Chunk, sums: &mut ChunkSums<'_, 2>) {
             let t = self.sweep.terms;
-            let terms = u8::from(t.image.periodic) * WRAP
-                | u8::from(t.viscosity != 0.0) * LAMINAR
-                | u8::from(t.bulk != 0.0) * BULK
-                | u8::from(t.diffusion != 0.0) * DIFFUSION;
+            let bit = |on: bool, bit: u8| if on { bit } else { 0 };
+            let terms = bit(t.image.periodic, WRAP)
+                | bit(t.viscosity != 0.0, LAMINAR)
+                | bit(t.bulk != 0.0, BULK)
+                | bit(t.diffusion != 0.0, DIFFUSION);
             macro_rules! dispatch {
                 ($($bits:literal)*) => {
                     match terms {
@@ -249,8 +269,9 @@ mod avx2 {
 
         /// `momentum` with the terms `TERMS`: each owner's fluid and then
         /// wall partners four at a time, its own sums in four lanes
-        /// (`Fours`), then the one to three left of each run, pair by pair
-        /// (`Sweep::momentum_chunk`, whose order this is).
+        /// (`Fours`); the one to three left of each run four at a time
+        /// once four have gathered (`Leftovers`), the chunk's last few
+        /// pair by pair (`Sweep::momentum_chunk`, whose order this is).
         ///
         /// The indices into the bodies, the mirrored velocities, the
         /// chunk's accumulators and its gradients go unchecked: the list's
@@ -262,7 +283,8 @@ mod avx2 {
         #[target_feature(enable = "avx2")]
         fn momentum_with<const TERMS: u8>(&self, c: &Chunk, sums: &mut ChunkSums<'_, 2>) {
             let (list, bodies, terms) = (self.sweep.list, self.sweep.bodies, self.sweep.terms);
-            let (fluid, partners) = (list.fluid(), list.partners());
+            let partners = list.partners();
+            let mut left = [Leftovers::default(), Leftovers::default()];
             let (mul, add, sub, splat) =
                 (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_set1_pd);
             debug_assert_eq!(sums.acc.len(), c.end - sums.start);
@@ -284,7 +306,9 @@ mod avx2 {
                 for slot in fluid_fours.clone().step_by(4) {
                     let j: [usize; 4] = std::array::from_fn(|l| partner(slot + l));
                     let four = load(bodies, j);
-                    let (force, gradient, shrunk) = self.momentum_four::<TERMS>(bi, &four, four.v);
+                    let mine = Four::splat(bi);
+                    let (force, gradient, shrunk) =
+                        self.momentum_four::<TERMS>(&mine, &four, four.v);
                     for a in 0..2 {
                         own[a] = add(own[a], mul(four.mass, force[a]));
                     }
@@ -324,14 +348,9 @@ mod avx2 {
                 for slot in wall_fours.clone().step_by(4) {
                     let j: [usize; 4] = std::array::from_fn(|l| partner(slot + l));
                     let four = load(bodies, j);
-                    let viscous = std::array::from_fn(|a| {
-                        let m = |l: usize| {
-                            debug_assert!(j[l] - fluid < self.sweep.mirrored.len());
-                            unsafe { self.sweep.mirrored.get_unchecked(j[l] - fluid)[a] }
-                        };
-                        _mm256_setr_pd(m(0), m(1), m(2), m(3))
-                    });
-                    let (force, gradient, _) = self.momentum_four::<TERMS>(bi, &four, viscous);
+                    let viscous = self.mirrored(j);
+                    let mine = Four::splat(bi);
+                    let (force, gradient, _) = self.momentum_four::<TERMS>(&mine, &four, viscous);
                     for a in 0..2 {
                         own[a] = add(own[a], mul(four.mass, force[a]));
                     }
@@ -340,17 +359,103 @@ mod avx2 {
                         unsafe { _mm_storeu_pd(gradient_at(sums, slot + l), g) };
                     }
                 }
-                let mut fours = Fours::<2>::new();
+                let mut fours = Fours::<2>::default();
                 let own = own.map(|v| lanes(v));
                 for (l, four) in fours.0.iter_mut().enumerate() {
                     *four = ([own[0][l], own[1][l]], own[2][l]);
                 }
-                let mut own = fours.total();
-                let sweep = &self.sweep;
-                sweep.momentum_slots(i, fluid_fours.end..fluid_slots.end, &mut own, true, sums);
-                sweep.momentum_slots(i, wall_fours.end..wall_slots.end, &mut own, false, sums);
-                sums.close(i, own);
+                for slot in fluid_fours.end..fluid_slots.end {
+                    if let Some(pairs) = left[0].push(i, slot) {
+                        self.leftovers::<TERMS, true>(pairs, sums)
+                    }
+                }
+                for slot in wall_fours.end..wall_slots.end {
+                    if let Some(pairs) = left[1].push(i, slot) {
+                        self.leftovers::<TERMS, false>(pairs, sums)
+                    }
+                }
+                sums.close(i, fours.total());
             }
+            for (left, fluid) in left.iter().zip([true, false]) {
+                for &(i, slot) in left.rest() {
+                    self.sweep.leftover_pair(i, slot, fluid, sums)
+                }
+            }
+        }
+
+        /// Four pairs (owner, slot) left over past their owners' whole
+        /// fours, owners and all, each straight into the accumulators, as
+        /// `Sweep::leftover_pair` takes them one by one.
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        fn leftovers<const TERMS: u8, const FLUID: bool>(
+            &self,
+            pairs: [(usize, usize); 4],
+            sums: &mut ChunkSums<'_, 2>,
+        ) {
+            let (list, bodies, terms) = (self.sweep.list, self.sweep.bodies, self.sweep.terms);
+            let (mul, sub, splat) = (_mm256_mul_pd, _mm256_sub_pd, _mm256_set1_pd);
+            let i = pairs.map(|p| p.0);
+            // SAFETY (all below): as in `momentum_with`.
+            let j = pairs.map(|p| unsafe { *list.partners().get_unchecked(p.1) } as usize);
+            let (mine, theirs) = (load(bodies, i), load(bodies, j));
+            let viscous = if FLUID { theirs.v } else { self.mirrored(j) };
+            let (force, gradient, shrunk) = self.momentum_four::<TERMS>(&mine, &theirs, viscous);
+            let to_i = by_lane(mul(theirs.mass, force[0]), mul(theirs.mass, force[1]));
+            let to_j = by_lane(mul(mine.mass, force[0]), mul(mine.mass, force[1]));
+            let gradients = by_lane(gradient[0], gradient[1]);
+            // `Terms::diffusion_pair` on the four, times the masses.
+            let diffusion = (FLUID && TERMS & DIFFUSION != 0).then(|| {
+                let laplacian = mul(splat(terms.diffusion), shrunk);
+                let one = splat(1.0);
+                let to_i = mul(
+                    sub(mul(mine.density, theirs.inverse_density), one),
+                    laplacian,
+                );
+                let to_j = mul(
+                    sub(mul(theirs.density, mine.inverse_density), one),
+                    laplacian,
+                );
+                (lanes(mul(theirs.mass, to_i)), lanes(mul(mine.mass, to_j)))
+            });
+            for l in 0..4 {
+                let (ki, kj) = (i[l] - sums.start, j[l].wrapping_sub(sums.start));
+                debug_assert!(ki < sums.acc.len() && (!FLUID || kj < sums.acc.len()));
+                unsafe {
+                    let into = sums.acc.get_unchecked_mut(ki).as_mut_ptr();
+                    _mm_storeu_pd(into, _mm_add_pd(_mm_loadu_pd(into), to_i[l]));
+                    if FLUID {
+                        let into = sums.acc.get_unchecked_mut(kj).as_mut_ptr();
+                        _mm_storeu_pd(into, _mm_sub_pd(_mm_loadu_pd(into), to_j[l]));
+                    }
+                    if let Some((into_i, into_j)) = diffusion {
+                        *sums.rate.get_unchecked_mut(ki) += into_i[l];
+                        *sums.rate.get_unchecked_mut(kj) += into_j[l];
+                    }
+                    let g = pairs[l].1 - sums.base;
+                    debug_assert!(g < sums.gradients.len());
+                    _mm_storeu_pd(
+                        sums.gradients.get_unchecked_mut(g).as_mut_ptr(),
+                        gradients[l],
+                    );
+                }
+            }
+        }
+
+        /// The mirrored velocities of wall places `j`, one vector per
+        /// axis.
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        fn mirrored(&self, j: [usize; 4]) -> [__m256d; 2] {
+            let (mirrored, walls) = (self.sweep.mirrored, self.sweep.list.fluid());
+            std::array::from_fn(|a| {
+                let m = |l: usize| {
+                    debug_assert!(j[l] - walls < mirrored.len());
+                    // SAFETY: as in `momentum_with`.
+                    unsafe { mirrored.get_unchecked(j[l] - walls)[a] }
+                };
+                _mm256_setr_pd(m(0), m(1), m(2), m(3))
+            })
         }
     }
 

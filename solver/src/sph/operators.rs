@@ -370,24 +370,74 @@ impl<'a, const D: usize> Sweep<'a, D> {
     /// One chunk's momentum terms and diffusion into its sums, pair by
     /// pair, in the order the lanes take them. An owner's fluid partners
     /// and then its wall partners go in whole fours, each partner into
-    /// the lane of its place in its four (`Fours`), and the one to three
-    /// left of each run after the lanes' total, one by one.
+    /// the lane of its place in its four (`Fours`), which total into the
+    /// owner's sums. The one to three left of each run wait until four
+    /// have gathered, from this owner or the next (`Leftovers`, one for
+    /// fluid partners and one for walls), and go four at a time straight
+    /// into the accumulators; fewer than four at the chunk's end go pair
+    /// by pair. So the lanes take nearly every pair four at a time: a
+    /// place has about twelve partners, and its few left over, taken
+    /// alone, cost a fifth of the sweep.
     fn momentum_chunk(&self, c: &Chunk, sums: &mut ChunkSums<'_, D>) {
         let list = self.list;
+        let mut left = [Leftovers::default(), Leftovers::default()];
         for i in c.owners.clone() {
             let (fluid, walls) = (list.fluid_slots(i), list.wall_slots(i));
             let (fluid_fours, wall_fours) = (whole_fours(&fluid), whole_fours(&walls));
-            let mut fours = Fours::<D>::new();
+            let mut fours = Fours::<D>::default();
             for (runs, fluid) in [(fluid_fours.clone(), true), (wall_fours.clone(), false)] {
                 for (n, slot) in runs.enumerate() {
                     self.momentum_slots(i, slot..slot + 1, &mut fours.0[n % 4], fluid, sums);
                 }
             }
-            let mut own = fours.total();
-            self.momentum_slots(i, fluid_fours.end..fluid.end, &mut own, true, sums);
-            self.momentum_slots(i, wall_fours.end..walls.end, &mut own, false, sums);
-            sums.close(i, own);
+            let rest = [fluid_fours.end..fluid.end, wall_fours.end..walls.end];
+            for ((rest, left), fluid) in rest.into_iter().zip(&mut left).zip([true, false]) {
+                for slot in rest {
+                    if let Some(pairs) = left.push(i, slot) {
+                        for (i, slot) in pairs {
+                            self.leftover_pair(i, slot, fluid, sums)
+                        }
+                    }
+                }
+            }
+            sums.close(i, fours.total());
         }
+        for (left, fluid) in left.iter().zip([true, false]) {
+            for &(i, slot) in left.rest() {
+                self.leftover_pair(i, slot, fluid, sums)
+            }
+        }
+    }
+
+    /// Owner i's pair at `slot`, past its whole fours: its terms straight
+    /// into the accumulators of i and, for a fluid partner (`fluid`), of
+    /// the partner, with the pair's kernel gradient.
+    #[inline(always)]
+    pub fn leftover_pair(&self, i: usize, slot: usize, fluid: bool, sums: &mut ChunkSums<'_, D>) {
+        let j = self.list.partners()[slot] as usize;
+        let (bi, bj) = (&self.bodies[i], &self.bodies[j]);
+        let viscous = if fluid {
+            &bj.velocity
+        } else {
+            &self.mirrored[j - self.list.fluid()]
+        };
+        let (force, gradient, shrunk) = self.terms.momentum_pair(bi, bj, viscous);
+        let ki = i - sums.start;
+        for (into_i, force) in sums.acc[ki].iter_mut().zip(&force) {
+            *into_i += bj.mass * force;
+        }
+        if fluid {
+            let kj = j - sums.start;
+            for (into_j, force) in sums.acc[kj].iter_mut().zip(&force) {
+                *into_j -= bi.mass * force;
+            }
+            if self.terms.diffusion != 0.0 {
+                let (to_i, to_j) = self.terms.diffusion_pair(bi, bj, shrunk);
+                sums.rate[ki] += bj.mass * to_i;
+                sums.rate[kj] += bi.mass * to_j;
+            }
+        }
+        sums.gradients[slot - sums.base] = gradient;
     }
 
     /// Fluid place i's momentum terms over its partners in `slots`, pair
@@ -533,11 +583,13 @@ pub type Own<const D: usize> = ([f64; D], f64);
 /// add it, and the lanes then total ((0 + 1) + (2 + 3)), as the lanes do.
 pub struct Fours<const D: usize>(pub [Own<D>; 4]);
 
-impl<const D: usize> Fours<D> {
-    pub fn new() -> Self {
+impl<const D: usize> Default for Fours<D> {
+    fn default() -> Self {
         Self([([0.0; D], 0.0); 4])
     }
+}
 
+impl<const D: usize> Fours<D> {
     #[inline(always)]
     pub fn total(&self) -> Own<D> {
         let [a, b, c, d] = &self.0;
@@ -545,6 +597,32 @@ impl<const D: usize> Fours<D> {
             std::array::from_fn(|k| (a.0[k] + b.0[k]) + (c.0[k] + d.0[k])),
             (a.1 + b.1) + (c.1 + d.1),
         )
+    }
+}
+
+/// Pairs (owner, slot) past their owners' whole fours of partners, held
+/// until four have gathered (`Sweep::momentum_chunk`).
+#[derive(Default)]
+pub struct Leftovers {
+    pairs: [(usize, usize); 4],
+    len: usize,
+}
+
+impl Leftovers {
+    /// Holds owner i's pair at `slot`; the four, and none held, once four
+    /// have gathered.
+    #[inline(always)]
+    pub fn push(&mut self, i: usize, slot: usize) -> Option<[(usize, usize); 4]> {
+        self.pairs[self.len] = (i, slot);
+        self.len += 1;
+        (self.len == 4).then(|| {
+            self.len = 0;
+            self.pairs
+        })
+    }
+
+    pub fn rest(&self) -> &[(usize, usize)] {
+        &self.pairs[..self.len]
     }
 }
 
