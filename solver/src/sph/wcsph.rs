@@ -508,9 +508,21 @@ impl Fluid {
         e
     }
 
+    /// Whether a particle's state is sound: finite, its density within
+    /// [ρ0/2, 2ρ0], and inside the domain across the bounded axes. The
+    /// check a step makes of every particle; `broken` says what failed.
+    #[inline(always)]
+    fn sound(&self, x: &[f64; 3], v: &[f64; 3], rho: f64) -> bool {
+        let (o, l) = (self.domain.origin, self.domain.lengths);
+        v.iter().chain(x).all(|c| c.is_finite())
+            && (0.5..=2.0).contains(&(rho / self.eos.reference_density()))
+            && (0..3).all(|a| self.domain.periodic[a] || (o[a]..=o[a] + l[a]).contains(&x[a]))
+    }
+
     /// What broke the particle numbered `particle` at step `step`, if
     /// anything: a state not finite, a density outside [ρ0/2, 2ρ0], or a
-    /// position out of the domain across a bounded axis.
+    /// position out of the domain across a bounded axis (what `sound`
+    /// checks).
     fn broken(
         &self,
         step: usize,
@@ -665,7 +677,7 @@ impl Fluid {
                 // step).
                 self.density_rates(team, list, &terms, &parts);
                 team.wait();
-                (dt, self.update(team, step, &p, list, &parts, dt))
+                (dt, self.update(team, &p, list, &parts, dt))
             })
         };
         Buffers::put(b, &mut state.workspace);
@@ -699,7 +711,6 @@ impl Fluid {
     fn update<const D: usize>(
         &self,
         team: &Team,
-        step: usize,
         p: &Particles,
         list: &VerletList,
         b: &Parts<D>,
@@ -733,7 +744,7 @@ impl Fluid {
             }
             self.wrap(x);
             *rho += dt * rates[k];
-            if self.broken(step, p.id[i], x, v, *rho).is_some() {
+            if !self.sound(x, v, *rho) {
                 let this = (p.id[i], i);
                 broken = Some(broken.map_or(this, |first| first.min(this)));
             }
