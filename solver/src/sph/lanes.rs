@@ -279,14 +279,14 @@ mod avx2 {
         /// body and each wall place a mirrored velocity; the chunk's pairs
         /// reach no place past its end, to which its accumulators run; and
         /// its slots are the gradients' (`Sweep::momentum_share`). The
-        /// checks cost a tenth of the sweep; debug builds keep them.
+        /// checks were a tenth of the loop's instructions; debug builds
+        /// keep them.
         #[target_feature(enable = "avx2")]
         fn momentum_with<const TERMS: u8>(&self, c: &Chunk, sums: &mut ChunkSums<'_, 2>) {
-            let (list, bodies, terms) = (self.sweep.list, self.sweep.bodies, self.sweep.terms);
+            let (list, bodies) = (self.sweep.list, self.sweep.bodies);
             let partners = list.partners();
             let mut left = [Leftovers::default(), Leftovers::default()];
-            let (mul, add, sub, splat) =
-                (_mm256_mul_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_set1_pd);
+            let (mul, add, splat) = (_mm256_mul_pd, _mm256_add_pd, _mm256_set1_pd);
             debug_assert_eq!(sums.acc.len(), c.end - sums.start);
             debug_assert_eq!(sums.rate.len(), c.end - sums.start);
             debug_assert_eq!(sums.gradients.len(), list.slots(c.owners.clone()).len());
@@ -312,20 +312,10 @@ mod avx2 {
                     for a in 0..2 {
                         own[a] = add(own[a], mul(four.mass, force[a]));
                     }
-                    // `Terms::diffusion_pair` on the four, times the masses.
                     let into_j = if TERMS & DIFFUSION != 0 {
-                        let laplacian = mul(splat(terms.diffusion), shrunk);
-                        let one = splat(1.0);
-                        let to_i = mul(
-                            sub(mul(splat(bi.density), four.inverse_density), one),
-                            laplacian,
-                        );
-                        let to_j = mul(
-                            sub(mul(four.density, splat(bi.inverse_density)), one),
-                            laplacian,
-                        );
-                        own[2] = add(own[2], mul(four.mass, to_i));
-                        lanes(mul(splat(bi.mass), to_j))
+                        let (into_i, into_j) = self.diffusion_four(&mine, &four, shrunk);
+                        own[2] = add(own[2], into_i);
+                        lanes(into_j)
                     } else {
                         [0.0; 4]
                     };
@@ -393,8 +383,8 @@ mod avx2 {
             pairs: [(usize, usize); 4],
             sums: &mut ChunkSums<'_, 2>,
         ) {
-            let (list, bodies, terms) = (self.sweep.list, self.sweep.bodies, self.sweep.terms);
-            let (mul, sub, splat) = (_mm256_mul_pd, _mm256_sub_pd, _mm256_set1_pd);
+            let (list, bodies) = (self.sweep.list, self.sweep.bodies);
+            let mul = _mm256_mul_pd;
             let i = pairs.map(|p| p.0);
             // SAFETY (all below): as in `momentum_with`.
             let j = pairs.map(|p| unsafe { *list.partners().get_unchecked(p.1) } as usize);
@@ -404,33 +394,25 @@ mod avx2 {
             let to_i = by_lane(mul(theirs.mass, force[0]), mul(theirs.mass, force[1]));
             let to_j = by_lane(mul(mine.mass, force[0]), mul(mine.mass, force[1]));
             let gradients = by_lane(gradient[0], gradient[1]);
-            // `Terms::diffusion_pair` on the four, times the masses.
             let diffusion = (FLUID && TERMS & DIFFUSION != 0).then(|| {
-                let laplacian = mul(splat(terms.diffusion), shrunk);
-                let one = splat(1.0);
-                let to_i = mul(
-                    sub(mul(mine.density, theirs.inverse_density), one),
-                    laplacian,
-                );
-                let to_j = mul(
-                    sub(mul(theirs.density, mine.inverse_density), one),
-                    laplacian,
-                );
-                (lanes(mul(theirs.mass, to_i)), lanes(mul(mine.mass, to_j)))
+                let (into_i, into_j) = self.diffusion_four(&mine, &theirs, shrunk);
+                (lanes(into_i), lanes(into_j))
             });
             for l in 0..4 {
-                let (ki, kj) = (i[l] - sums.start, j[l].wrapping_sub(sums.start));
-                debug_assert!(ki < sums.acc.len() && (!FLUID || kj < sums.acc.len()));
+                let ki = i[l] - sums.start;
+                debug_assert!(ki < sums.acc.len());
                 unsafe {
                     let into = sums.acc.get_unchecked_mut(ki).as_mut_ptr();
                     _mm_storeu_pd(into, _mm_add_pd(_mm_loadu_pd(into), to_i[l]));
                     if FLUID {
+                        let kj = j[l] - sums.start;
+                        debug_assert!(kj < sums.acc.len());
                         let into = sums.acc.get_unchecked_mut(kj).as_mut_ptr();
                         _mm_storeu_pd(into, _mm_sub_pd(_mm_loadu_pd(into), to_j[l]));
-                    }
-                    if let Some((into_i, into_j)) = diffusion {
-                        *sums.rate.get_unchecked_mut(ki) += into_i[l];
-                        *sums.rate.get_unchecked_mut(kj) += into_j[l];
+                        if let Some((into_i, into_j)) = diffusion {
+                            *sums.rate.get_unchecked_mut(ki) += into_i[l];
+                            *sums.rate.get_unchecked_mut(kj) += into_j[l];
+                        }
                     }
                     let g = pairs[l].1 - sums.base;
                     debug_assert!(g < sums.gradients.len());
@@ -440,6 +422,20 @@ mod avx2 {
                     );
                 }
             }
+        }
+
+        /// `Terms::diffusion_pair` on four fluid pairs with Morris's
+        /// factors `shrunk`, times the masses: what i gains, m_j times its
+        /// term, and what j gains, m_i times its.
+        #[inline]
+        #[target_feature(enable = "avx2")]
+        fn diffusion_four(&self, i: &Four, j: &Four, shrunk: __m256d) -> (__m256d, __m256d) {
+            let (mul, sub, splat) = (_mm256_mul_pd, _mm256_sub_pd, _mm256_set1_pd);
+            let laplacian = mul(splat(self.sweep.terms.diffusion), shrunk);
+            let one = splat(1.0);
+            let to_i = mul(sub(mul(i.density, j.inverse_density), one), laplacian);
+            let to_j = mul(sub(mul(j.density, i.inverse_density), one), laplacian);
+            (mul(j.mass, to_i), mul(i.mass, to_j))
         }
 
         /// The mirrored velocities of wall places `j`, one vector per

@@ -387,7 +387,7 @@ impl<'a, const D: usize> Sweep<'a, D> {
             let mut fours = Fours::<D>::default();
             for (runs, fluid) in [(fluid_fours.clone(), true), (wall_fours.clone(), false)] {
                 for (n, slot) in runs.enumerate() {
-                    self.momentum_slots(i, slot..slot + 1, &mut fours.0[n % 4], fluid, sums);
+                    self.momentum_at(i, slot, &mut fours.0[n % 4], fluid, sums);
                 }
             }
             let rest = [fluid_fours.end..fluid.end, wall_fours.end..walls.end];
@@ -411,9 +411,31 @@ impl<'a, const D: usize> Sweep<'a, D> {
 
     /// Owner i's pair at `slot`, past its whole fours: its terms straight
     /// into the accumulators of i and, for a fluid partner (`fluid`), of
-    /// the partner, with the pair's kernel gradient.
+    /// the partner, with the pair's kernel gradient. (Adding to i's
+    /// accumulator through sums of its own that start at zero adds the
+    /// same numbers: an accumulator starts at +0 and so is never −0.)
     #[inline(always)]
     pub fn leftover_pair(&self, i: usize, slot: usize, fluid: bool, sums: &mut ChunkSums<'_, D>) {
+        let mut own = ([0.0; D], 0.0);
+        self.momentum_at(i, slot, &mut own, fluid, sums);
+        sums.close(i, own);
+    }
+
+    /// Fluid place i's momentum terms with its partner at `slot`: into
+    /// i's own sums `own` (dv/dt, and dρ/dt from the diffusion), into the
+    /// partner's accumulators in `sums` if it is fluid (`fluid`), and the
+    /// pair's kernel gradient into the sums' gradients. The diffusion acts
+    /// between fluid particles only: across a wall the extrapolated
+    /// density carries the hydrostatic jump, which it must not smooth.
+    #[inline(always)]
+    fn momentum_at(
+        &self,
+        i: usize,
+        slot: usize,
+        own: &mut Own<D>,
+        fluid: bool,
+        sums: &mut ChunkSums<'_, D>,
+    ) {
         let j = self.list.partners()[slot] as usize;
         let (bi, bj) = (&self.bodies[i], &self.bodies[j]);
         let viscous = if fluid {
@@ -422,67 +444,21 @@ impl<'a, const D: usize> Sweep<'a, D> {
             &self.mirrored[j - self.list.fluid()]
         };
         let (force, gradient, shrunk) = self.terms.momentum_pair(bi, bj, viscous);
-        let ki = i - sums.start;
-        for (into_i, force) in sums.acc[ki].iter_mut().zip(&force) {
-            *into_i += bj.mass * force;
+        for (own, force) in own.0.iter_mut().zip(&force) {
+            *own += bj.mass * force;
         }
         if fluid {
-            let kj = j - sums.start;
-            for (into_j, force) in sums.acc[kj].iter_mut().zip(&force) {
+            let k = j - sums.start;
+            for (into_j, force) in sums.acc[k].iter_mut().zip(&force) {
                 *into_j -= bi.mass * force;
             }
             if self.terms.diffusion != 0.0 {
                 let (to_i, to_j) = self.terms.diffusion_pair(bi, bj, shrunk);
-                sums.rate[ki] += bj.mass * to_i;
-                sums.rate[kj] += bi.mass * to_j;
+                own.1 += bj.mass * to_i;
+                sums.rate[k] += bi.mass * to_j;
             }
         }
         sums.gradients[slot - sums.base] = gradient;
-    }
-
-    /// Fluid place i's momentum terms over its partners in `slots`, pair
-    /// by pair: into i's own sums `own` (dv/dt, and dρ/dt from the
-    /// diffusion), into the partners' accumulators in `sums` if they are
-    /// fluid (`fluid`), and each pair's kernel gradient into the sums'
-    /// gradients. The diffusion acts between fluid particles only: across
-    /// a wall the extrapolated density carries the hydrostatic jump, which
-    /// it must not smooth.
-    #[inline(always)]
-    pub fn momentum_slots(
-        &self,
-        i: usize,
-        slots: std::ops::Range<usize>,
-        own: &mut Own<D>,
-        fluid: bool,
-        sums: &mut ChunkSums<'_, D>,
-    ) {
-        let bi = &self.bodies[i];
-        let (walls, diffusion) = (self.list.fluid(), self.terms.diffusion != 0.0);
-        for slot in slots {
-            let j = self.list.partners()[slot] as usize;
-            let bj = &self.bodies[j];
-            let viscous = if fluid {
-                &bj.velocity
-            } else {
-                &self.mirrored[j - walls]
-            };
-            let (force, gradient, shrunk) = self.terms.momentum_pair(bi, bj, viscous);
-            for (own, force) in own.0.iter_mut().zip(&force) {
-                *own += bj.mass * force;
-            }
-            if fluid {
-                let k = j - sums.start;
-                for (into_j, force) in sums.acc[k].iter_mut().zip(&force) {
-                    *into_j -= bi.mass * force;
-                }
-                if diffusion {
-                    let (to_i, to_j) = self.terms.diffusion_pair(bi, bj, shrunk);
-                    own.1 += bj.mass * to_i;
-                    sums.rate[k] += bi.mass * to_j;
-                }
-            }
-            sums.gradients[slot - sums.base] = gradient;
-        }
     }
 
     /// dρ/dt of every fluid place into `out` [kg/(m³ s)]: the continuity,
