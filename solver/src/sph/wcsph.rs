@@ -519,10 +519,10 @@ impl Fluid {
             && (0..3).all(|a| self.domain.periodic[a] || (o[a]..=o[a] + l[a]).contains(&x[a]))
     }
 
-    /// What broke the particle numbered `particle` at step `step`, if
-    /// anything: a state not finite, a density outside [ρ0/2, 2ρ0], or a
-    /// position out of the domain across a bounded axis (what `sound`
-    /// checks).
+    /// What broke the particle numbered `particle` at step `step`, whose
+    /// state `sound` failed: a state not finite, a density outside
+    /// [ρ0/2, 2ρ0], or else a position out of the domain across a bounded
+    /// axis.
     fn broken(
         &self,
         step: usize,
@@ -530,7 +530,8 @@ impl Fluid {
         x: &[f64; 3],
         v: &[f64; 3],
         rho: f64,
-    ) -> Option<SphError> {
+    ) -> SphError {
+        debug_assert!(!self.sound(x, v, rho));
         let fail = |what| SphError::NonFinite {
             step,
             particle,
@@ -539,26 +540,27 @@ impl Fluid {
         };
         let (o, l) = (self.domain.origin, self.domain.lengths);
         if !v.iter().all(|c| c.is_finite()) {
-            Some(fail("velocity"))
+            fail("velocity")
         } else if !x.iter().all(|c| c.is_finite()) {
-            Some(fail("position"))
+            fail("position")
         } else if !rho.is_finite() {
-            Some(fail("density"))
+            fail("density")
         } else if !(0.5..=2.0).contains(&(rho / self.eos.reference_density())) {
-            Some(SphError::Density {
+            SphError::Density {
                 step,
                 particle,
                 density: rho,
-            })
+            }
         } else {
-            (0..3)
+            let axis = (0..3)
                 .find(|&a| !self.domain.periodic[a] && !(o[a]..=o[a] + l[a]).contains(&x[a]))
-                .map(|axis| SphError::Lost {
-                    step,
-                    particle,
-                    axis,
-                    position: *x,
-                })
+                .expect("a sound density and finite state, so a bounded axis it left");
+            SphError::Lost {
+                step,
+                particle,
+                axis,
+                position: *x,
+            }
         }
     }
 
@@ -684,7 +686,7 @@ impl Fluid {
         let dt = outcome[0].0;
         if let Some((id, i)) = outcome.iter().filter_map(|o| o.1).min() {
             let (x, v, rho) = (&state.position[i], &state.velocity[i], state.density[i]);
-            return Err(self.broken(step, id, x, v, rho).expect("broken"));
+            return Err(self.broken(step, id, x, v, rho));
         }
         state.time += dt;
         Ok(dt)
