@@ -1,26 +1,39 @@
-//! A step's threads as a team: every thread of the thread pool runs the
-//! whole step, each over its own share of every loop, and the threads wait
-//! for one another at a spinning barrier between loops, as the ranks of an
-//! MPI code do (LAMMPS's among them).
+//! A step's threads as a team: every thread of the team runs the whole
+//! step, each over its own share of every loop, and the threads wait for
+//! one another at a spinning barrier between loops, as the ranks of an MPI
+//! code do (LAMMPS's among them).
 //!
-//! Handing each of a step's dozen loops to the pool and back costs a few
-//! microseconds a loop, and more when an idle thread has fallen asleep,
-//! while a step of a thousand particles takes a few tens of microseconds
-//! in all; a barrier costs a fraction of a microsecond. Every thread takes
-//! the same share of every loop, so what it wrote in one loop is in its
-//! cache for the next, and which thread does what does not depend on
-//! timing: the shares and the order of every sum are fixed, and the
-//! numbers are those of one thread.
+//! Handing each of a step's dozen loops to a thread pool and back costs a
+//! few microseconds a loop, and more when an idle thread has fallen
+//! asleep, while a step of a thousand particles takes a few tens of
+//! microseconds in all; a barrier costs a fraction of a microsecond. Every
+//! thread takes the same share of every loop, so what it wrote in one loop
+//! is in its cache for the next, and which thread does what does not
+//! depend on timing: the shares and the order of every sum are fixed, and
+//! the numbers are those of one thread.
 //!
-//! One team runs at a time. Two teams in one pool could each wait at a
-//! barrier for a thread that is running the other's work; a step that
-//! finds a team running runs on its own thread instead.
+//! The team is the calling thread and threads of a crew kept for teams
+//! alone. Between teams a crew thread spins, then yields, then sleeps: a
+//! run of steps finds it awake, where a pool's thread, asleep between two
+//! steps, took tens of microseconds to wake (on a 2-core virtual machine,
+//! where a sleeping thread's processor halts), which was as long as a
+//! small step. It sleeps after a few milliseconds without a team, so that
+//! it takes no processor from the work between runs. Member k runs on the
+//! k-th processor the process may use (`processors`), as MPI binds its
+//! ranks to cores, and the caller goes back where it ran before when its
+//! team is done.
+//!
+//! One team runs at a time. A step that finds a team running (another
+//! thread's, or its own from inside a team) runs on its own thread
+//! instead.
 
 use std::marker::PhantomData;
 use std::ops::Range;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Mutex, TryLockError};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock, TryLockError};
+use std::thread::Thread;
+use std::time::{Duration, Instant};
 
 /// One thread's place in a team.
 pub struct Team<'a> {
@@ -75,9 +88,6 @@ struct Barrier {
 }
 
 impl Barrier {
-    /// Spins before each yield: about a microsecond.
-    const SPINS: u32 = 1 << 10;
-
     fn wait(&self) {
         let generation = self.generation.load(Ordering::Acquire);
         if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
@@ -85,17 +95,27 @@ impl Barrier {
             self.generation.fetch_add(1, Ordering::Release);
             return;
         }
-        let mut spins = 0;
-        while self.generation.load(Ordering::Acquire) == generation {
+        wait_until(|| {
             if self.broken.load(Ordering::Relaxed) {
                 panic!("another thread of the step's team panicked");
             }
-            if spins < Self::SPINS {
-                spins += 1;
-                std::hint::spin_loop();
-            } else {
-                std::thread::yield_now();
-            }
+            self.generation.load(Ordering::Acquire) != generation
+        });
+    }
+}
+
+/// Spins until `done`, yielding the processor between every thousand
+/// spins or so (about a microsecond): a team may share its cores with
+/// other work.
+fn wait_until(mut done: impl FnMut() -> bool) {
+    const SPINS: u32 = 1 << 10;
+    let mut spins = 0;
+    while !done() {
+        if spins < SPINS {
+            spins += 1;
+            std::hint::spin_loop();
+        } else {
+            std::thread::yield_now();
         }
     }
 }
@@ -104,9 +124,9 @@ impl Barrier {
 static RUNNING: Mutex<()> = Mutex::new(());
 
 /// Runs `work` on a team and returns each thread's result in thread
-/// order: on every thread of the current pool if `parallel`, the pool has
-/// more than one and no other team is running, else on the calling thread
-/// alone.
+/// order: on the calling thread and `rayon::current_num_threads() − 1`
+/// crew threads if `parallel`, that is more than one and no other team is
+/// running, else on the calling thread alone.
 pub fn run<R: Send>(parallel: bool, work: impl Fn(&Team) -> R + Sync) -> Vec<R> {
     let threads = rayon::current_num_threads();
     let running = match parallel && threads > 1 {
@@ -117,9 +137,9 @@ pub fn run<R: Send>(parallel: bool, work: impl Fn(&Team) -> R + Sync) -> Vec<R> 
         },
         false => None,
     };
-    if running.is_none() {
+    let Some(running) = running else {
         return vec![work(&Team::alone())];
-    }
+    };
     #[cfg(test)]
     FORMED.with(|formed| formed.set(formed.get() + 1));
     let barrier = Barrier {
@@ -128,17 +148,193 @@ pub fn run<R: Send>(parallel: bool, work: impl Fn(&Team) -> R + Sync) -> Vec<R> 
         generation: AtomicUsize::new(0),
         broken: AtomicBool::new(false),
     };
-    rayon::broadcast(|context| {
+    let results: Vec<Mutex<Option<std::thread::Result<R>>>> =
+        (0..threads).map(|_| Mutex::new(None)).collect();
+    let member = |index: usize| {
         let team = Team {
-            index: context.index(),
-            threads: context.num_threads(),
+            index,
+            threads,
             barrier: Some(&barrier),
         };
-        catch_unwind(AssertUnwindSafe(|| work(&team))).unwrap_or_else(|panic| {
+        let result = catch_unwind(AssertUnwindSafe(|| work(&team)));
+        if result.is_err() {
             barrier.broken.store(true, Ordering::Relaxed);
-            resume_unwind(panic)
+        }
+        *lock(&results[index]) = Some(result);
+    };
+    Crew::get().run(threads, &member, &running);
+    results
+        .into_iter()
+        .map(|slot| {
+            let result = slot.into_inner().unwrap_or_else(|p| p.into_inner());
+            match result.expect("every member of the team ran") {
+                Ok(value) => value,
+                Err(panic) => resume_unwind(panic),
+            }
         })
-    })
+        .collect()
+}
+
+/// A mutex's guard, poisoned or not: what it guards here stays whole.
+fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
+    mutex
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// A member's part of a team's work, by its index, with its lifetime
+/// erased: `Crew::run` returns only once every member has finished it.
+type Job = *const (dyn Fn(usize) + Sync);
+
+/// The team posted last: its number, its size and its job.
+struct Posted {
+    epoch: usize,
+    threads: usize,
+    job: Job,
+}
+
+// SAFETY: the job is a `Sync` closure, which `Crew::run` keeps alive while
+// any member can reach it.
+unsafe impl Send for Posted {}
+
+/// The threads that join a caller's team as its members 1, 2, …: spawned
+/// as teams first need them, and kept.
+struct Crew {
+    posted: Mutex<Posted>,
+    /// The posted team's number, read while spinning.
+    epoch: AtomicUsize,
+    /// Members of the posted team done with its job.
+    finished: AtomicUsize,
+    /// Each crew thread, and whether it sleeps.
+    members: Mutex<Vec<(Thread, Arc<AtomicBool>)>>,
+    /// The processors the process may run on: member k of a team runs on
+    /// the k-th while the team does, where there are enough of them.
+    processors: Vec<usize>,
+}
+
+impl Crew {
+    /// A crew thread spins this long after a team before it yields, and
+    /// yields this long before it sleeps.
+    const SPIN: Duration = Duration::from_micros(50);
+    const YIELD: Duration = Duration::from_millis(2);
+
+    fn get() -> &'static Crew {
+        static CREW: OnceLock<Crew> = OnceLock::new();
+        CREW.get_or_init(|| Crew {
+            posted: Mutex::new(Posted {
+                epoch: 0,
+                threads: 1,
+                job: std::ptr::null::<fn(usize)>() as Job,
+            }),
+            epoch: AtomicUsize::new(0),
+            finished: AtomicUsize::new(0),
+            members: Mutex::new(Vec::new()),
+            processors: processors::allowed(),
+        })
+    }
+
+    /// Runs `member(0)` here and `member(1..threads)` on crew threads,
+    /// and returns when all have. `_running` is the proof that no other
+    /// team is posted meanwhile.
+    fn run(
+        &'static self,
+        threads: usize,
+        member: &(dyn Fn(usize) + Sync),
+        _running: &MutexGuard<()>,
+    ) {
+        let members = self.enlist(threads - 1);
+        // SAFETY: the lifetime is erased; this returns only after every
+        // member that reads the job has finished with it.
+        let job: Job = unsafe { std::mem::transmute(member as *const (dyn Fn(usize) + Sync + '_)) };
+        self.finished.store(0, Ordering::Relaxed);
+        {
+            let mut posted = lock(&self.posted);
+            posted.epoch += 1;
+            posted.threads = threads;
+            posted.job = job;
+            self.epoch.store(posted.epoch, Ordering::SeqCst);
+        }
+        for (thread, asleep) in &members[..threads - 1] {
+            if asleep.load(Ordering::SeqCst) {
+                thread.unpark();
+            }
+        }
+        drop(members);
+        // The caller goes back where it could run before once the team
+        // is done: it may be any thread of the program.
+        let home = (threads <= self.processors.len())
+            .then(|| processors::pin(self.processors[0]))
+            .flatten();
+        member(0);
+        wait_until(|| self.finished.load(Ordering::Acquire) == threads - 1);
+        if let Some(home) = home {
+            processors::restore(&home);
+        }
+    }
+
+    /// The crew, with at least `count` threads.
+    fn enlist(&'static self, count: usize) -> MutexGuard<'static, Vec<(Thread, Arc<AtomicBool>)>> {
+        let mut members = lock(&self.members);
+        while members.len() < count {
+            let index = members.len() + 1;
+            let asleep = Arc::new(AtomicBool::new(false));
+            let (seen, flag) = (self.epoch.load(Ordering::SeqCst), asleep.clone());
+            let handle = std::thread::Builder::new()
+                .name(format!("sph-team-{index}"))
+                .spawn(move || self.serve(index, seen, &flag))
+                .expect("the system starts a thread for the SPH team");
+            members.push((handle.thread().clone(), asleep));
+        }
+        members
+    }
+
+    /// A crew thread's life: waits for each new team and, if it is one of
+    /// its members, does its part.
+    fn serve(&self, index: usize, mut seen: usize, asleep: &AtomicBool) {
+        if let Some(&cpu) = self.processors.get(index) {
+            // A crew thread stays there: it runs nothing but teams.
+            processors::pin(cpu);
+        }
+        loop {
+            self.await_team(seen, asleep);
+            let (epoch, threads, job) = {
+                let posted = lock(&self.posted);
+                (posted.epoch, posted.threads, posted.job)
+            };
+            seen = epoch;
+            if index < threads {
+                // SAFETY: the poster waits for this member to finish.
+                unsafe { (*job)(index) };
+                self.finished.fetch_add(1, Ordering::Release);
+            }
+        }
+    }
+
+    /// Waits until a team after `seen` is posted: spinning, then
+    /// yielding, then asleep.
+    fn await_team(&self, seen: usize, asleep: &AtomicBool) {
+        let since = Instant::now();
+        let mut spins = 0u32;
+        while self.epoch.load(Ordering::Acquire) == seen {
+            spins = spins.wrapping_add(1);
+            if !spins.is_multiple_of(64) {
+                std::hint::spin_loop();
+                continue;
+            }
+            let idle = since.elapsed();
+            if idle < Self::SPIN {
+                std::hint::spin_loop();
+            } else if idle < Self::YIELD {
+                std::thread::yield_now();
+            } else {
+                asleep.store(true, Ordering::SeqCst);
+                if self.epoch.load(Ordering::SeqCst) == seen {
+                    std::thread::park();
+                }
+                asleep.store(false, Ordering::SeqCst);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -307,6 +503,30 @@ mod tests {
         assert_eq!(run(false, |team| team.threads()), vec![1]);
     }
 
+    /// Teams of three, two and three threads in a row, the crew asleep
+    /// before the last: each member runs once, with its own index, and
+    /// the crew wakes for the next team.
+    #[test]
+    fn the_crew_serves_teams_of_any_size_and_wakes_from_sleep() {
+        for (threads, pause) in [(3, 0), (2, 0), (3, 5 * Crew::YIELD.as_millis() as u64)] {
+            std::thread::sleep(std::time::Duration::from_millis(pause));
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let ran = pool.install(|| {
+                until_a_team_forms(|| {
+                    run(true, |team| {
+                        team.wait();
+                        (team.index(), team.threads())
+                    })
+                })
+            });
+            let expected: Vec<(usize, usize)> = (0..threads).map(|k| (k, threads)).collect();
+            assert_eq!(ran, expected, "a team of {threads}");
+        }
+    }
+
     /// A panic on one thread reaches the caller instead of leaving the
     /// others waiting at the barrier for ever.
     #[test]
@@ -329,4 +549,78 @@ mod tests {
         });
         assert!(outcome.is_err());
     }
+}
+
+/// Where a team's threads run (Linux; elsewhere they run where the system
+/// puts them). Two threads of a team left to the scheduler on a 2-core
+/// machine sometimes shared one core for a whole run, each barrier then
+/// waiting a time slice: the Poiseuille channel's 352 particles stepped in
+/// 11 ms or, in about one run in three, 22 to 30 ms (`vv bench-worker`,
+/// 2-core AMD EPYC virtual machine). With member k on the k-th processor
+/// the process may use, as MPI binds its ranks to cores, every run took
+/// 11 ms.
+mod processors {
+    /// The processors this process may run on, in order.
+    #[cfg(target_os = "linux")]
+    pub fn allowed() -> Vec<usize> {
+        match mask() {
+            Some(set) => (0..libc::CPU_SETSIZE as usize)
+                // SAFETY: c is below the set's size.
+                .filter(|&c| unsafe { libc::CPU_ISSET(c, &set) })
+                .collect(),
+            None => Vec::new(),
+        }
+    }
+
+    /// Keeps the calling thread on processor `cpu`; returns where it could
+    /// run before, for `restore`.
+    #[cfg(target_os = "linux")]
+    pub fn pin(cpu: usize) -> Option<Placement> {
+        let before = mask()?;
+        // SAFETY: an empty set, then one processor below its size.
+        let mut set = unsafe { std::mem::zeroed::<libc::cpu_set_t>() };
+        unsafe { libc::CPU_SET(cpu, &mut set) };
+        set_mask(&set).then_some(Placement(before))
+    }
+
+    /// Lets the calling thread run where it could before `pin`.
+    #[cfg(target_os = "linux")]
+    pub fn restore(placement: &Placement) {
+        set_mask(&placement.0);
+    }
+
+    #[cfg(target_os = "linux")]
+    pub struct Placement(libc::cpu_set_t);
+
+    #[cfg(target_os = "linux")]
+    fn mask() -> Option<libc::cpu_set_t> {
+        // SAFETY: the call fills a set of the size it is told.
+        unsafe {
+            let mut set = std::mem::zeroed::<libc::cpu_set_t>();
+            let size = std::mem::size_of::<libc::cpu_set_t>();
+            (libc::sched_getaffinity(0, size, &mut set) == 0).then_some(set)
+        }
+    }
+
+    #[cfg(target_os = "linux")]
+    fn set_mask(set: &libc::cpu_set_t) -> bool {
+        // SAFETY: the call reads a set of the size it is told.
+        unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), set) == 0 }
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn allowed() -> Vec<usize> {
+        Vec::new()
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn pin(_: usize) -> Option<Placement> {
+        None
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn restore(_: &Placement) {}
+
+    #[cfg(not(target_os = "linux"))]
+    pub struct Placement;
 }
