@@ -18,6 +18,7 @@
 //! in index order within a cell), so the result does not depend on the
 //! thread count.
 
+use super::team::{self, Team};
 use rayon::prelude::*;
 
 /// The domain's extent along each axis, periodic or not.
@@ -264,10 +265,6 @@ pub const CHUNKS: usize = 16;
 /// near the geometric mean of the two counts.
 const ONE_THREAD_PAIRS: usize = 2_048;
 
-/// The fewest particles a parallel check of the displacements hands one
-/// thread.
-const CHECK_BLOCK: usize = 4096;
-
 /// Places a build lists partners for in one task.
 const BUILD_BLOCK: usize = 1024;
 
@@ -329,33 +326,44 @@ impl VerletList {
     /// build, or the particles changed; until then no pair can have come
     /// within the support unlisted. Returns whether it rebuilt.
     pub fn refresh(&mut self, fluid: &[[f64; 3]], walls: &[[f64; 3]], domain: &Domain) -> bool {
-        let half = 0.5 * self.skin;
-        let far = |(a, b): (&[f64; 3], &[f64; 3])| {
-            let s = domain.separation(a, b);
-            s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
-        };
-        let moved = self.reference.len() != fluid.len() + walls.len()
-            || self.fluid != fluid.len()
-            || if self.parallel() {
-                fluid
-                    .par_iter()
-                    .chain(walls.par_iter())
-                    .zip(self.reference.par_iter())
-                    .with_min_len(CHECK_BLOCK)
-                    .any(far)
-            } else {
-                fluid.iter().chain(walls).zip(&self.reference).any(far)
-            };
+        let moved = self.stale(fluid, walls)
+            || team::run(self.parallel(), |team| self.moved(team, fluid, walls, domain))
+                .into_iter()
+                .any(|moved| moved);
         if moved {
             self.build(fluid, walls, domain);
         }
         moved
     }
 
+    /// Whether the list was built for other particles than these, or not
+    /// at all.
+    pub fn stale(&self, fluid: &[[f64; 3]], walls: &[[f64; 3]]) -> bool {
+        self.reference.len() != fluid.len() + walls.len() || self.fluid != fluid.len()
+    }
+
+    /// Whether some particle of this thread's share, fluid then walls, has
+    /// moved half the skin since the build (of a list not `stale`).
+    pub fn moved(
+        &self,
+        team: &Team,
+        fluid: &[[f64; 3]],
+        walls: &[[f64; 3]],
+        domain: &Domain,
+    ) -> bool {
+        let half = 0.5 * self.skin;
+        let f = fluid.len();
+        let now = |k: usize| if k < f { &fluid[k] } else { &walls[k - f] };
+        team.share(self.reference.len()).any(|k| {
+            let s = domain.separation(now(k), &self.reference[k]);
+            s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
+        })
+    }
+
     /// Sorts the fluid and the walls by cell, each into its own run of
     /// places, and lists every place's partners by scanning the cells
     /// around it in both runs.
-    fn build(&mut self, fluid: &[[f64; 3]], walls: &[[f64; 3]], domain: &Domain) {
+    pub fn build(&mut self, fluid: &[[f64; 3]], walls: &[[f64; 3]], domain: &Domain) {
         let f = fluid.len();
         let x: Vec<[f64; 3]> = fluid.iter().chain(walls).copied().collect();
         let reach = self.radius + self.skin;

@@ -170,8 +170,10 @@ pub struct Buffers<const D: usize> {
     gradients: Vec<[f64; D]>,
     momentum_chunks: Vec<Vec<[f64; D]>>,
     density_chunks: Vec<Vec<f64>>,
-    /// Each thread's fastest speed and largest |dv/dt|.
+    /// Each thread's fastest speed and largest |dv/dt|, and whether a
+    /// particle of its share has moved half the skin.
     maxima: Vec<[f64; 2]>,
+    moved: Vec<bool>,
 }
 
 /// The buffers of one dimension, taken out of a workspace and put back.
@@ -592,18 +594,31 @@ impl Fluid {
     /// takes the first build out of the first step, as LAMMPS's `setup`
     /// builds its lists before its loop.
     pub fn refresh_neighbours(&self, state: &mut State) {
+        self.fit_support(state);
+        let (fluid, walls) = (&state.position, &state.walls.position);
+        if state.neighbour_list.refresh(fluid, walls, &self.domain) {
+            self.renumber(state);
+        }
+    }
+
+    /// A new, empty Verlet list if the state's is for another support.
+    fn fit_support(&self, state: &mut State) {
         let support = Kernel::SUPPORT * self.smoothing_length;
         if state.neighbour_list.radius() != support {
             state.neighbour_list = VerletList::new(support, self.skin());
         }
-        let rebuilt =
-            state
-                .neighbour_list
-                .refresh(&state.position, &state.walls.position, &self.domain);
-        if rebuilt {
-            let order = state.neighbour_list.renumber_fluid();
-            state.reorder_fluid(&order);
-        }
+    }
+
+    /// Builds the state's Verlet list and puts the fluid in its order.
+    fn rebuild(&self, state: &mut State) {
+        let (fluid, walls) = (&state.position, &state.walls.position);
+        state.neighbour_list.build(fluid, walls, &self.domain);
+        self.renumber(state);
+    }
+
+    fn renumber(&self, state: &mut State) {
+        let order = state.neighbour_list.renumber_fluid();
+        state.reorder_fluid(&order);
     }
 
     /// Advances `state` by one step of at most `max_dt`; returns the step
@@ -637,10 +652,18 @@ impl Fluid {
             .all(|&len| len == n),
             "an SPH state needs one position, velocity, density, mass and id per fluid particle"
         );
-        self.refresh_neighbours(state);
+        // The list is checked by the step's team, which starts over on a
+        // list rebuilt if some particle has moved half the skin.
+        self.fit_support(state);
+        let mut checked = state
+            .neighbour_list
+            .stale(&state.position, &state.walls.position);
+        if checked {
+            self.rebuild(state);
+        }
         let mut b = Buffers::<D>::take(&mut state.workspace);
         let terms = self.terms::<D>();
-        let outcome = {
+        let outcome = loop {
             let list = &state.neighbour_list;
             let p = Particles::of_fields(
                 &mut state.position,
@@ -651,7 +674,10 @@ impl Fluid {
                 &mut state.walls,
             );
             let parts = b.parts(list);
-            team::run(list.parallel(), |team| {
+            let outcome = team::run(list.parallel(), |team| {
+                if !checked && self.moved(team, &p, list, &parts) {
+                    return None;
+                }
                 let speed = self.prepare_fluid(team, &p, list, &parts);
                 team.wait();
                 self.prepare_walls(team, &p, list, &terms, &parts);
@@ -679,8 +705,13 @@ impl Fluid {
                 // step).
                 self.density_rates(team, list, &terms, &parts);
                 team.wait();
-                (dt, self.update(team, &p, list, &parts, dt))
-            })
+                Some((dt, self.update(team, &p, list, &parts, dt)))
+            });
+            if let Some(outcome) = outcome.into_iter().collect::<Option<Vec<_>>>() {
+                break outcome;
+            }
+            self.rebuild(state);
+            checked = true;
         };
         Buffers::put(b, &mut state.workspace);
         let dt = outcome[0].0;
@@ -690,6 +721,31 @@ impl Fluid {
         }
         state.time += dt;
         Ok(dt)
+    }
+
+    /// Whether some particle has moved half the list's skin since its
+    /// build: each thread checks its share, and all return the same
+    /// answer past a barrier.
+    fn moved<const D: usize>(
+        &self,
+        team: &Team,
+        p: &Particles,
+        list: &VerletList,
+        b: &Parts<D>,
+    ) -> bool {
+        // SAFETY: no thread writes the particles in this phase; slot
+        // `index` is this thread's.
+        let (fluid, walls) = unsafe {
+            (
+                p.position.read(0..p.position.len()),
+                p.wall_position.read(0..p.wall_position.len()),
+            )
+        };
+        let moved = list.moved(team, fluid, walls, &self.domain);
+        unsafe { b.moved.write(team.index()..team.index() + 1)[0] = moved };
+        team.wait();
+        // SAFETY: past the barrier no thread writes the flags.
+        unsafe { b.moved.read(0..team.threads()) }.contains(&true)
     }
 
     /// v += Δt a for this thread's share of the fluid bodies.
@@ -825,6 +881,7 @@ struct Parts<'a, const D: usize> {
     momentum_chunks: Shared<'a, Vec<[f64; D]>>,
     density_chunks: Shared<'a, Vec<f64>>,
     maxima: Shared<'a, [f64; 2]>,
+    moved: Shared<'a, bool>,
 }
 
 impl<const D: usize> Buffers<D> {
@@ -843,6 +900,7 @@ impl<const D: usize> Buffers<D> {
         self.density_chunks
             .resize_with(list.chunks().len(), Vec::new);
         self.maxima.resize(rayon::current_num_threads(), [0.0; 2]);
+        self.moved.resize(rayon::current_num_threads(), false);
         Parts {
             bodies: Shared::new(&mut self.bodies),
             mirrored: Shared::new(&mut self.mirrored),
@@ -854,6 +912,7 @@ impl<const D: usize> Buffers<D> {
             momentum_chunks: Shared::new(&mut self.momentum_chunks),
             density_chunks: Shared::new(&mut self.density_chunks),
             maxima: Shared::new(&mut self.maxima),
+            moved: Shared::new(&mut self.moved),
         }
     }
 }
