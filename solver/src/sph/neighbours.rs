@@ -255,14 +255,15 @@ pub fn neighbours(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Neighbours {
 pub const CHUNKS: usize = 16;
 
 /// Below this many listed pairs a step runs on its calling thread alone;
-/// from it, on a team of the pool's threads (`team`). A step of fewer
-/// pairs takes a few tens of microseconds, and the barriers between its
-/// loops, with the jitter of the slower thread, cost what the second thread
-/// saves. On a 2-core AMD Zen machine (`vv bench`, medians of 3, solve
-/// time per 200 steps) the Poiseuille channel's 112 particles (1,128
-/// pairs) stepped in 5.5 ms alone and 19 ms (6–24) on a team, its 352 (3,792
-/// pairs) in 17.4 ms alone and 13.2 ms on a team: the bound lies between,
-/// near the geometric mean of the two counts.
+/// from it, on a team of as many threads as the thread pool has (`team`).
+/// A step of fewer pairs takes a few tens of microseconds, and the
+/// barriers between its loops, with the jitter of the slower thread, cost
+/// what the second thread saves. On a 2-core AMD Zen machine (`vv
+/// bench-worker`, solve time per 200 steps, least and median of 8
+/// interleaved runs) the Poiseuille channel's 112 particles (1,128 pairs)
+/// stepped in 4.7 and 4.8 ms alone and 5.9 and 9.2 ms on a team, its 352
+/// (3,792 pairs) in 14.0 ms alone and 11.7 ms on a team: the bound lies
+/// between, near the geometric mean of the two counts.
 const ONE_THREAD_PAIRS: usize = 2_048;
 
 /// Places a build lists partners for in one task.
@@ -327,9 +328,11 @@ impl VerletList {
     /// within the support unlisted. Returns whether it rebuilt.
     pub fn refresh(&mut self, fluid: &[[f64; 3]], walls: &[[f64; 3]], domain: &Domain) -> bool {
         let moved = self.stale(fluid, walls)
-            || team::run(self.parallel(), |team| self.moved(team, fluid, walls, domain))
-                .into_iter()
-                .any(|moved| moved);
+            || team::run(self.parallel(), |team| {
+                self.moved(team, fluid, walls, domain)
+            })
+            .into_iter()
+            .any(|moved| moved);
         if moved {
             self.build(fluid, walls, domain);
         }
@@ -485,8 +488,8 @@ impl VerletList {
         order
     }
 
-    /// Whether a step over this list runs on a team of the pool's threads
-    /// (`team`): from `ONE_THREAD_PAIRS` listed pairs.
+    /// Whether a step over this list runs on a team of threads (`team`):
+    /// from `ONE_THREAD_PAIRS` listed pairs.
     pub fn parallel(&self) -> bool {
         self.partners.len() >= ONE_THREAD_PAIRS
     }

@@ -18,9 +18,10 @@
 //! over a Verlet list in cell order on a copy of the particles in that
 //! order (`Body`), which the step keeps with its other buffers in the
 //! state's `workspace`, so that a step allocates none of its own. A step
-//! of a few thousand pairs or more runs on a team of the pool's threads
-//! (`team`): each thread prepares, sweeps, kicks and moves its own share
-//! of the particles, and waits for the others between those loops.
+//! of a few thousand pairs or more runs on a team of threads (`team`):
+//! each thread checks the Verlet list, prepares, sweeps, kicks and moves
+//! its own share of the particles, and waits for the others between those
+//! loops.
 //!
 //! A step whose state is not finite, whose density leaves [ρ0/2, 2ρ0] (the
 //! weakly compressible assumption broken: the time step or the sound speed
