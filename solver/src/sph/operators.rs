@@ -319,9 +319,12 @@ impl<'a, const D: usize> Sweep<'a, D> {
         team.wait();
         // SAFETY: past the barrier no thread writes the accumulators.
         let sums = unsafe { scratch.read(0..scratch.len()) };
+        // The largest |dv/dt|² and its root: the root of the largest, as
+        // the root is monotone, and one root instead of one a place.
         gather(team, self.list, sums, out, |a| {
             finish_acceleration(a, body_force)
         })
+        .sqrt()
     }
 
     /// The momentum terms of this thread's share of the chunks, each into
@@ -607,12 +610,13 @@ pub fn whole_fours(slots: &std::ops::Range<usize>) -> std::ops::Range<usize> {
     slots.start..slots.start + slots.len() / 4 * 4
 }
 
-/// Completes a fluid place's dv/dt with the body force g; returns |dv/dt|.
+/// Completes a fluid place's dv/dt with the body force g; returns
+/// |dv/dt|².
 fn finish_acceleration<const D: usize>(a: &mut [f64; D], body_force: [f64; D]) -> f64 {
     for (c, g) in a.iter_mut().zip(body_force) {
         *c += g;
     }
-    a.iter().map(|c| c * c).sum::<f64>().sqrt()
+    a.iter().map(|c| c * c).sum::<f64>()
 }
 
 /// Sums the chunks' accumulators `sums` (each over the places from its

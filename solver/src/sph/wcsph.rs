@@ -313,7 +313,7 @@ impl Fluid {
                 b.pressure.write(share.clone()),
             )
         };
-        let mut speed: f64 = 0.0;
+        let mut speed2: f64 = 0.0;
         for ((body, pressure), &i) in bodies.iter_mut().zip(pressures).zip(&list.order()[share]) {
             let density = density[i];
             *pressure = self.eos.pressure(density, 0.0).max(floor);
@@ -326,9 +326,10 @@ impl Fluid {
                 pressure_term: *pressure * inverse_density * inverse_density,
                 mass: p.mass[i],
             };
-            speed = speed.max(body.velocity.iter().map(|c| c * c).sum::<f64>().sqrt());
+            speed2 = speed2.max(body.velocity.iter().map(|c| c * c).sum::<f64>());
         }
-        speed
+        // The root of the largest |v|², which is the largest |v|.
+        speed2.sqrt()
     }
 
     /// This thread's share of the wall places' bodies, states and
