@@ -380,10 +380,6 @@ impl VerletList {
             .collect();
         let placed: Vec<[f64; 3]> = order.iter().map(|&i| x[i]).collect();
         let reach2 = reach * reach;
-        let near = |k: usize, j: usize| {
-            let s = domain.separation(&placed[k], &placed[j]);
-            s[0] * s[0] + s[1] * s[1] + s[2] * s[2] < reach2
-        };
         // Places in blocks, each listing its places' partners in order:
         // the fluid ones (above k for a fluid place), then the walls (for
         // a fluid place only).
@@ -391,6 +387,14 @@ impl VerletList {
         let listed: Vec<(Vec<u32>, Vec<[usize; 2]>)> = (0..blocks)
             .into_par_iter()
             .map(|b| {
+                // The domain and the candidates' positions held here, not
+                // behind references the compiler must read again after
+                // every partner it writes.
+                let (domain, placed) = (*domain, placed.as_slice());
+                let near = |here: &[f64; 3], j: usize| {
+                    let s = domain.separation(here, &placed[j]);
+                    s[0] * s[0] + s[1] * s[1] + s[2] * s[2] < reach2
+                };
                 let (mut partners, mut ends) = (Vec::new(), Vec::new());
                 // Places come cell by cell: the cells around are the last
                 // place's until the cell changes.
@@ -411,7 +415,7 @@ impl VerletList {
                     for &c in cells {
                         let lowest = if k < f { k + 1 } else { 0 };
                         for j in fluid_start[c].max(lowest)..fluid_start[c + 1].max(lowest) {
-                            if near(k, j) {
+                            if near(position, j) {
                                 partners.push(j as u32);
                             }
                         }
@@ -420,7 +424,7 @@ impl VerletList {
                     if k < f {
                         for &c in cells {
                             for j in f + wall_start[c]..f + wall_start[c + 1] {
-                                if near(k, j) {
+                                if near(position, j) {
                                     partners.push(j as u32);
                                 }
                             }
