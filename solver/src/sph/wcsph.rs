@@ -1160,6 +1160,56 @@ mod tests {
         assert_eq!(refreshed.density, built.density);
     }
 
+    /// A particle moved more than half the skin since the list's build
+    /// makes the step's team find it, rebuild the list and start over: on
+    /// a team of two over 576 particles (5,000-odd pairs), the step builds
+    /// once more and gives, bit for bit, the step after an explicit
+    /// refresh; a particle moved less leaves the list as it was.
+    #[test]
+    fn the_step_rebuilds_the_list_a_particle_has_moved_half_the_skin_from() {
+        let (position, spacing) = shuffled_lattice(24);
+        let count = position.len();
+        let fluid = still_water(1.3 * spacing, [true, true, false]);
+        let mut start = State::new(
+            position,
+            vec![[0.0; 3]; count],
+            vec![1000.0; count],
+            vec![1.0; count],
+            Walls::default(),
+        );
+        fluid.refresh_neighbours(&mut start);
+        assert!(start.neighbour_list.parallel(), "the step runs on a team");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let step = |state: &State| {
+            pool.install(|| {
+                team::until_a_team_forms(|| {
+                    let mut stepped = state.clone();
+                    fluid.step(1, &mut stepped, 1e-6).unwrap();
+                    stepped
+                })
+            })
+        };
+        let half = 0.5 * fluid.skin();
+        for (moved, builds) in [(0.9 * half, 1), (1.1 * half, 2)] {
+            let mut shifted = start.clone();
+            // The last particle, in the second thread's share.
+            shifted.position[count - 1][0] += moved;
+            let stepped = step(&shifted);
+            assert_eq!(stepped.neighbour_list.builds, builds, "moved {moved:e}");
+            let mut refreshed = shifted.clone();
+            fluid.refresh_neighbours(&mut refreshed);
+            let after = step(&refreshed);
+            assert_eq!(after.neighbour_list.builds, builds);
+            assert_eq!(stepped.id, after.id);
+            assert_eq!(stepped.position, after.position);
+            assert_eq!(stepped.velocity, after.velocity);
+            assert_eq!(stepped.density, after.density);
+        }
+    }
+
     /// A non-finite velocity, a density far from ρ0, or a particle leaving
     /// the domain stops the step with an error naming the particle, the
     /// quantity and the step.
