@@ -316,12 +316,12 @@ impl Crew {
         let since = Instant::now();
         let mut spins = 0u32;
         while self.epoch.load(Ordering::Acquire) == seen {
+            // The clock is read one spin in 64.
             spins = spins.wrapping_add(1);
-            if !spins.is_multiple_of(64) {
-                std::hint::spin_loop();
-                continue;
-            }
-            let idle = since.elapsed();
+            let idle = match spins.is_multiple_of(64) {
+                true => since.elapsed(),
+                false => Duration::ZERO,
+            };
             if idle < Self::SPIN {
                 std::hint::spin_loop();
             } else if idle < Self::YIELD {
@@ -335,6 +335,80 @@ impl Crew {
             }
         }
     }
+}
+
+/// Where a team's threads run (Linux; elsewhere they run where the system
+/// puts them). Two threads of a team left to the scheduler on a 2-core
+/// machine sometimes shared one core for a whole run, each barrier then
+/// waiting a time slice: the Poiseuille channel's 352 particles stepped in
+/// 11 ms or, in about one run in three, 22 to 30 ms (`vv bench-worker`,
+/// 2-core AMD EPYC virtual machine). With member k on the k-th processor
+/// the process may use, as MPI binds its ranks to cores, every run took
+/// 11 ms.
+mod processors {
+    /// The processors this process may run on, in order.
+    #[cfg(target_os = "linux")]
+    pub fn allowed() -> Vec<usize> {
+        match mask() {
+            Some(set) => (0..libc::CPU_SETSIZE as usize)
+                // SAFETY: c is below the set's size.
+                .filter(|&c| unsafe { libc::CPU_ISSET(c, &set) })
+                .collect(),
+            None => Vec::new(),
+        }
+    }
+
+    /// Keeps the calling thread on processor `cpu`; returns where it could
+    /// run before, for `restore`.
+    #[cfg(target_os = "linux")]
+    pub fn pin(cpu: usize) -> Option<Placement> {
+        let before = mask()?;
+        // SAFETY: an empty set, then one processor below its size.
+        let mut set = unsafe { std::mem::zeroed::<libc::cpu_set_t>() };
+        unsafe { libc::CPU_SET(cpu, &mut set) };
+        set_mask(&set).then_some(Placement(before))
+    }
+
+    /// Lets the calling thread run where it could before `pin`.
+    #[cfg(target_os = "linux")]
+    pub fn restore(placement: &Placement) {
+        set_mask(&placement.0);
+    }
+
+    #[cfg(target_os = "linux")]
+    pub struct Placement(libc::cpu_set_t);
+
+    #[cfg(target_os = "linux")]
+    fn mask() -> Option<libc::cpu_set_t> {
+        // SAFETY: the call fills a set of the size it is told.
+        unsafe {
+            let mut set = std::mem::zeroed::<libc::cpu_set_t>();
+            let size = std::mem::size_of::<libc::cpu_set_t>();
+            (libc::sched_getaffinity(0, size, &mut set) == 0).then_some(set)
+        }
+    }
+
+    #[cfg(target_os = "linux")]
+    fn set_mask(set: &libc::cpu_set_t) -> bool {
+        // SAFETY: the call reads a set of the size it is told.
+        unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), set) == 0 }
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn allowed() -> Vec<usize> {
+        Vec::new()
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn pin(_: usize) -> Option<Placement> {
+        None
+    }
+
+    #[cfg(not(target_os = "linux"))]
+    pub fn restore(_: &Placement) {}
+
+    #[cfg(not(target_os = "linux"))]
+    pub struct Placement;
 }
 
 #[cfg(test)]
@@ -549,78 +623,4 @@ mod tests {
         });
         assert!(outcome.is_err());
     }
-}
-
-/// Where a team's threads run (Linux; elsewhere they run where the system
-/// puts them). Two threads of a team left to the scheduler on a 2-core
-/// machine sometimes shared one core for a whole run, each barrier then
-/// waiting a time slice: the Poiseuille channel's 352 particles stepped in
-/// 11 ms or, in about one run in three, 22 to 30 ms (`vv bench-worker`,
-/// 2-core AMD EPYC virtual machine). With member k on the k-th processor
-/// the process may use, as MPI binds its ranks to cores, every run took
-/// 11 ms.
-mod processors {
-    /// The processors this process may run on, in order.
-    #[cfg(target_os = "linux")]
-    pub fn allowed() -> Vec<usize> {
-        match mask() {
-            Some(set) => (0..libc::CPU_SETSIZE as usize)
-                // SAFETY: c is below the set's size.
-                .filter(|&c| unsafe { libc::CPU_ISSET(c, &set) })
-                .collect(),
-            None => Vec::new(),
-        }
-    }
-
-    /// Keeps the calling thread on processor `cpu`; returns where it could
-    /// run before, for `restore`.
-    #[cfg(target_os = "linux")]
-    pub fn pin(cpu: usize) -> Option<Placement> {
-        let before = mask()?;
-        // SAFETY: an empty set, then one processor below its size.
-        let mut set = unsafe { std::mem::zeroed::<libc::cpu_set_t>() };
-        unsafe { libc::CPU_SET(cpu, &mut set) };
-        set_mask(&set).then_some(Placement(before))
-    }
-
-    /// Lets the calling thread run where it could before `pin`.
-    #[cfg(target_os = "linux")]
-    pub fn restore(placement: &Placement) {
-        set_mask(&placement.0);
-    }
-
-    #[cfg(target_os = "linux")]
-    pub struct Placement(libc::cpu_set_t);
-
-    #[cfg(target_os = "linux")]
-    fn mask() -> Option<libc::cpu_set_t> {
-        // SAFETY: the call fills a set of the size it is told.
-        unsafe {
-            let mut set = std::mem::zeroed::<libc::cpu_set_t>();
-            let size = std::mem::size_of::<libc::cpu_set_t>();
-            (libc::sched_getaffinity(0, size, &mut set) == 0).then_some(set)
-        }
-    }
-
-    #[cfg(target_os = "linux")]
-    fn set_mask(set: &libc::cpu_set_t) -> bool {
-        // SAFETY: the call reads a set of the size it is told.
-        unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), set) == 0 }
-    }
-
-    #[cfg(not(target_os = "linux"))]
-    pub fn allowed() -> Vec<usize> {
-        Vec::new()
-    }
-
-    #[cfg(not(target_os = "linux"))]
-    pub fn pin(_: usize) -> Option<Placement> {
-        None
-    }
-
-    #[cfg(not(target_os = "linux"))]
-    pub fn restore(_: &Placement) {}
-
-    #[cfg(not(target_os = "linux"))]
-    pub struct Placement;
 }

@@ -110,6 +110,13 @@ impl State {
         }
     }
 
+    /// Puts the fluid in the order of the Verlet list just built, which
+    /// numbers its places from then on as the state does.
+    fn follow_list(&mut self) {
+        let order = self.neighbour_list.renumber_fluid();
+        self.reorder_fluid(&order);
+    }
+
     /// Moves fluid particle `order[k]` to index k, for every k.
     fn reorder_fluid(&mut self, order: &[usize]) {
         fn by<T: Copy>(values: &mut Vec<T>, order: &[usize]) {
@@ -171,9 +178,9 @@ pub struct Buffers<const D: usize> {
     gradients: Vec<[f64; D]>,
     momentum_chunks: Vec<Vec<[f64; D]>>,
     density_chunks: Vec<Vec<f64>>,
-    /// Each thread's fastest speed and largest |dv/dt|, and whether a
-    /// particle of its share has moved half the skin.
+    /// Each thread's fastest speed and largest |dv/dt|.
     maxima: Vec<[f64; 2]>,
+    /// Whether a particle of each thread's share has moved half the skin.
     moved: Vec<bool>,
 }
 
@@ -599,7 +606,7 @@ impl Fluid {
         self.fit_support(state);
         let (fluid, walls) = (&state.position, &state.walls.position);
         if state.neighbour_list.refresh(fluid, walls, &self.domain) {
-            self.renumber(state);
+            state.follow_list();
         }
     }
 
@@ -615,12 +622,7 @@ impl Fluid {
     fn rebuild(&self, state: &mut State) {
         let (fluid, walls) = (&state.position, &state.walls.position);
         state.neighbour_list.build(fluid, walls, &self.domain);
-        self.renumber(state);
-    }
-
-    fn renumber(&self, state: &mut State) {
-        let order = state.neighbour_list.renumber_fluid();
-        state.reorder_fluid(&order);
+        state.follow_list();
     }
 
     /// Advances `state` by one step of at most `max_dt`; returns the step
@@ -655,12 +657,13 @@ impl Fluid {
             "an SPH state needs one position, velocity, density, mass and id per fluid particle"
         );
         // The list is checked by the step's team, which starts over on a
-        // list rebuilt if some particle has moved half the skin.
+        // list rebuilt if some particle has moved half the skin; a list
+        // just built needs no check.
         self.fit_support(state);
-        let mut checked = state
+        let mut fresh = state
             .neighbour_list
             .stale(&state.position, &state.walls.position);
-        if checked {
+        if fresh {
             self.rebuild(state);
         }
         let mut b = Buffers::<D>::take(&mut state.workspace);
@@ -677,7 +680,7 @@ impl Fluid {
             );
             let parts = b.parts(list);
             let outcome = team::run(list.parallel(), |team| {
-                if !checked && self.moved(team, &p, list, &parts) {
+                if !fresh && self.moved(team, &p, list, &parts) {
                     return None;
                 }
                 let speed = self.prepare_fluid(team, &p, list, &parts);
@@ -713,7 +716,7 @@ impl Fluid {
                 break outcome;
             }
             self.rebuild(state);
-            checked = true;
+            fresh = true;
         };
         Buffers::put(b, &mut state.workspace);
         let dt = outcome[0].0;
