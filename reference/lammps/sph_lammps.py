@@ -73,9 +73,6 @@ FLUID_TYPE, WALL_TYPE = 1, 2
 TAIT_EXPONENT = 7.0
 # Steps between the log's thermodynamic lines.
 THERMO_EVERY = 500
-# Verlet skin as a fraction of the cutoff; lists are rebuilt whenever a
-# particle has moved half of it, so it sets cost, not accuracy.
-SKIN_FRACTION = 0.1
 # Steps between checks of the ranks' particle counts (rebalanced past 5 %).
 BALANCE_EVERY = 100
 LOOP_LINE = re.compile(
@@ -165,9 +162,9 @@ def load_problem(directory):
         fail(f"{path}: levels must be a non-empty list")
     for i, level in enumerate(levels):
         where = f"{path}: levels[{i}]"
-        require(level, ["label", "spacing", "support", "time_step", "steps", "output_steps",
-                        "particles", "fluid_particles", "wall_particles"], where)
-        for key in ("spacing", "support", "time_step"):
+        require(level, ["label", "spacing", "support", "skin", "time_step", "steps",
+                        "output_steps", "particles", "fluid_particles", "wall_particles"], where)
+        for key in ("spacing", "support", "skin", "time_step"):
             if not is_number(level[key]) or level[key] <= 0:
                 fail(f"{where}.{key} must be a positive number")
         steps = level["steps"]
@@ -323,7 +320,9 @@ def write_input(path, problem, level, steps, boundary, dumps):
     snapshots at the output steps on."""
     force = problem["body_force"][:2]
     magnitude = math.hypot(*force)
-    skin = SKIN_FRACTION * level["support"]
+    # The exported Verlet skin, vv's own: lists are rebuilt whenever a
+    # particle has moved half of it, so it sets cost, not accuracy.
+    skin = level["skin"]
     lines = [
         f"# {problem['case']}, level {level['label']}: written by sph_lammps.py",
         "units           si",

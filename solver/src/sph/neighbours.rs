@@ -260,14 +260,55 @@ pub const CHUNKS: usize = 16;
 /// barriers between its loops, with the jitter of the slower thread, cost
 /// what the second thread saves. On a 2-core AMD Zen machine (`vv
 /// bench-worker`, solve time per 200 steps, least and median of 8
-/// interleaved runs) the Poiseuille channel's 112 particles (1,128 pairs)
-/// stepped in 4.7 and 4.8 ms alone and 5.9 and 9.2 ms on a team, its 352
-/// (3,792 pairs) in 14.0 ms alone and 11.7 ms on a team: the bound lies
-/// between, near the geometric mean of the two counts.
+/// interleaved runs, lists of a tenth of the support for skin) the
+/// Poiseuille channel's 112 particles (1,128 pairs) stepped in 4.7 and
+/// 4.8 ms alone and 5.9 and 9.2 ms on a team, its 352 (3,792 pairs) in
+/// 14.0 ms alone and 11.7 ms on a team: the bound lies between, near the
+/// geometric mean of the two counts.
 const ONE_THREAD_PAIRS: usize = 2_048;
 
 /// Places a build lists partners for in one task.
 const BUILD_BLOCK: usize = 1024;
+
+/// The skin of a Verlet list over the support `radius` for particles that
+/// start on a square (in space, cubic) lattice of `spacing` in
+/// `dimension` dimensions: a tenth of the support, or less where a tenth
+/// would reach the lattice's next shell of neighbours past the support.
+/// Those pairs interact with none (they lie beyond the support), yet a
+/// list that holds them sweeps them every step, until the flow has
+/// carried the particles far from the lattice: with h = 1.3Δ the support
+/// is 2.6Δ, and a tenth more reaches the shell at √8 Δ = 2.83Δ: four
+/// neighbours of each particle in the plane, a sixth of the list (twelve
+/// in space). The skin then
+/// stops a hundredth of a spacing short of the shell, but it is never
+/// below a twentieth of the support, where rebuilds would cost more than
+/// the pairs; without a spacing (not finite and positive) it is a tenth.
+/// The lattice sets no accuracy: any skin lists every pair within the
+/// support.
+pub fn lattice_skin(radius: f64, spacing: f64, dimension: usize) -> f64 {
+    let (longest, shortest) = (0.1 * radius, 0.05 * radius);
+    if !(spacing > 0.0 && spacing.is_finite()) {
+        return longest;
+    }
+    // Lattice vectors n Δ, n ∈ {0, …, m}^dimension, reach every distance
+    // up to the longest reach.
+    let m = ((radius + longest) / spacing).ceil() as usize + 1;
+    let first_shell = (0..(m + 1).pow(dimension as u32))
+        .map(|code| {
+            let squares: usize = (0..dimension)
+                .map(|a| (code / (m + 1).pow(a as u32)) % (m + 1))
+                .map(|n| n * n)
+                .sum();
+            (squares as f64).sqrt() * spacing
+        })
+        .filter(|&d| d > radius + shortest)
+        .fold(f64::INFINITY, f64::min);
+    if first_shell <= radius + longest {
+        (first_shell - 0.01 * spacing - radius).max(shortest)
+    } else {
+        longest
+    }
+}
 
 /// One owner range of a Verlet list: its owners, and the end of the fluid
 /// places their pairs reach (each pair is listed under its lower place, so
@@ -320,6 +361,11 @@ impl VerletList {
     /// The support it lists pairs for.
     pub fn radius(&self) -> f64 {
         self.radius
+    }
+
+    /// The skin beyond the support it lists pairs within.
+    pub fn skin(&self) -> f64 {
+        self.skin
     }
 
     /// Rebuilds the list for fluid positions `fluid` and wall positions
@@ -738,5 +784,49 @@ mod tests {
                 approx::assert_relative_eq!(*r, rho[0], max_relative = 1e-12);
             }
         }
+    }
+
+    /// The skin stops short of the lattice's next shell past the support:
+    /// with h = 1.3Δ, in the plane and in space, the shell at √8 Δ, which
+    /// a tenth of the support would reach (2.86Δ); on a periodic square
+    /// lattice the list then holds exactly the pairs within the support,
+    /// where a tenth holds two more per particle (the half of the shell's
+    /// four that each particle lists). Where no shell lies within a
+    /// tenth (h = 1.2Δ: support 2.4Δ, next shell 2.83Δ), or no spacing is
+    /// known, the skin is a tenth.
+    #[test]
+    fn the_skin_stops_short_of_the_lattice_shell_past_the_support() {
+        let spacing = 0.01;
+        let radius = 2.6 * spacing;
+        let short = (8f64.sqrt() - 0.01) * spacing - radius;
+        for d in [2, 3] {
+            approx::assert_relative_eq!(
+                lattice_skin(radius, spacing, d),
+                short,
+                max_relative = 1e-12
+            );
+        }
+        approx::assert_relative_eq!(
+            lattice_skin(2.4 * spacing, spacing, 2),
+            0.24 * spacing,
+            max_relative = 1e-12
+        );
+        assert_eq!(lattice_skin(radius, f64::NAN, 2), 0.1 * radius);
+
+        let n = 20;
+        let domain = Domain {
+            origin: [0.0; 3],
+            lengths: [n as f64 * spacing, n as f64 * spacing, 1.0],
+            periodic: [true, true, false],
+        };
+        let x = crate::sph::lattice::cell_centres([0.0; 2], [n, n], spacing);
+        let within: usize = brute(&x, &domain, radius).iter().map(Vec::len).sum();
+        let listed = |skin: f64| {
+            let mut list = VerletList::new(radius, skin);
+            list.build(&x, &[], &domain);
+            list.partners().len()
+        };
+        assert_eq!(listed(lattice_skin(radius, spacing, 2)), within / 2);
+        assert_eq!(listed(0.1 * radius), within / 2 + 2 * n * n);
     }
 }

@@ -4,7 +4,8 @@
 //!
 //! The export is `problem.json` (the fluid, the body force, the domain, and
 //! per level the spacing, h, the support 2h that LAMMPS takes as its
-//! cutoff, the fixed time step, the step count and the output steps) and
+//! cutoff, our Verlet skin, which it takes as its own, the fixed time
+//! step, the step count and the output steps) and
 //! one `particles-<level>.csv` per level (`x,y,z,vx,vy,vz,density,mass,wall`,
 //! shortest round-trip numbers): the same particles for both codes. The
 //! outputs are `results.json` (per level: the row profiles at the output
@@ -322,6 +323,7 @@ pub fn level(
         "spacing": spacing,
         "smoothing_length": fluid.smoothing_length,
         "support": tavi_solver::sph::kernel::Kernel::SUPPORT * fluid.smoothing_length,
+        "skin": fluid.verlet_skin(state),
         "time_step": time_step,
         "steps": steps,
         "bench_steps": bench_steps,
