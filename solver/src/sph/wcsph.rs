@@ -695,11 +695,16 @@ impl Fluid {
             );
             let parts = b.parts(list);
             let outcome = team::run(list.parallel(), |team| {
-                if !fresh && self.moved(team, &p, list, &parts) {
-                    return None;
-                }
+                // The check shares the bodies' barrier: past it, every
+                // thread finds the same flags and drops the bodies it made
+                // if one is up.
+                self.check_moved(!fresh, team, &p, list, &parts);
                 let speed = self.prepare_fluid(team, &p, list, &parts);
                 team.wait();
+                // SAFETY: past the barrier no thread writes the flags.
+                if unsafe { parts.moved.read(0..team.threads()) }.contains(&true) {
+                    return None;
+                }
                 self.prepare_walls(team, &p, list, &terms, &parts);
                 team.wait();
                 let acceleration = self.accelerations(team, list, &terms, &parts);
@@ -743,16 +748,18 @@ impl Fluid {
         Ok(dt)
     }
 
-    /// Whether some particle has moved half the list's skin since its
-    /// build: each thread checks its share, and all return the same
-    /// answer past a barrier.
-    fn moved<const D: usize>(
+    /// Whether some particle of this thread's share has moved half the
+    /// list's skin since its build, into this thread's flag, if `check`
+    /// (else no, for a list just built): past the next barrier every
+    /// thread reads the same flags.
+    fn check_moved<const D: usize>(
         &self,
+        check: bool,
         team: &Team,
         p: &Particles,
         list: &VerletList,
         b: &Parts<D>,
-    ) -> bool {
+    ) {
         // SAFETY: no thread writes the particles in this phase; slot
         // `index` is this thread's.
         let (fluid, walls) = unsafe {
@@ -761,11 +768,8 @@ impl Fluid {
                 p.wall_position.read(0..p.wall_position.len()),
             )
         };
-        let moved = list.moved(team, fluid, walls, &self.domain);
+        let moved = check && list.moved(team, fluid, walls, &self.domain);
         unsafe { b.moved.write(team.index()..team.index() + 1)[0] = moved };
-        team.wait();
-        // SAFETY: past the barrier no thread writes the flags.
-        unsafe { b.moved.read(0..team.threads()) }.contains(&true)
     }
 
     /// v += Δt a for this thread's share of the fluid bodies.
