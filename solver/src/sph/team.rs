@@ -21,7 +21,7 @@
 //! it takes no processor from the work between runs. Member k runs on the
 //! k-th processor the process may use (`processors`), as MPI binds its
 //! ranks to cores, and the caller goes back where it ran before when its
-//! team is done.
+//! team is done, or, inside `pinned`, when its run of steps is.
 //!
 //! One team runs at a time. A step that finds a team running (another
 //! thread's, or its own from inside a team) runs on its own thread
@@ -175,6 +175,41 @@ pub fn run<R: Send>(parallel: bool, work: impl Fn(&Team) -> R + Sync) -> Vec<R> 
         .collect()
 }
 
+thread_local! {
+    /// Whether this thread is kept on a team's first processor by
+    /// `pinned`, so that its teams leave it there.
+    static PINNED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `body` with the calling thread kept where a team's member 0 runs,
+/// and puts it back where it could run before when `body` returns (or
+/// unwinds). A team placed the caller there and back each time, two
+/// system calls and a migration: about 2.5 µs a team, a twentieth of a
+/// step of a few hundred particles. A run of steps inside `pinned` places
+/// it once. Nested, the inner call only runs `body`.
+pub fn pinned<R>(body: impl FnOnce() -> R) -> R {
+    if PINNED.get() {
+        return body();
+    }
+    /// Puts the thread back on drop.
+    struct Home(processors::Placement);
+    impl Drop for Home {
+        fn drop(&mut self) {
+            PINNED.set(false);
+            processors::restore(&self.0);
+        }
+    }
+    let home = Crew::get()
+        .processors
+        .first()
+        .and_then(|&cpu| processors::pin(cpu))
+        .map(Home);
+    PINNED.set(home.is_some());
+    let result = body();
+    drop(home);
+    result
+}
+
 /// A mutex's guard, poisoned or not: what it guards here stays whole.
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
     mutex
@@ -261,10 +296,13 @@ impl Crew {
         }
         drop(members);
         // The caller goes back where it could run before once the team
-        // is done: it may be any thread of the program.
-        let home = (threads <= self.processors.len())
+        // is done, it may be any thread of the program; unless `pinned`
+        // keeps it there for a run of teams.
+        let home = (threads <= self.processors.len() && !PINNED.get())
             .then(|| processors::pin(self.processors[0]))
             .flatten();
+        #[cfg(test)]
+        PLACED.with(|placed| placed.set(placed.get() + usize::from(home.is_some())));
         member(0);
         wait_until(|| self.finished.load(Ordering::Acquire) == threads - 1);
         if let Some(home) = home {
@@ -413,8 +451,10 @@ mod processors {
 
 #[cfg(test)]
 thread_local! {
-    /// The teams of more than one thread that `run` formed on this thread.
+    /// The teams of more than one thread that `run` formed on this thread,
+    /// and those of them that placed it and put it back.
     static FORMED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    static PLACED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 /// Runs `attempt` until the teams it runs include one of more than one
@@ -599,6 +639,40 @@ mod tests {
             let expected: Vec<(usize, usize)> = (0..threads).map(|k| (k, threads)).collect();
             assert_eq!(ran, expected, "a team of {threads}");
         }
+    }
+
+    /// Inside `pinned` the caller runs on the crew's first processor, and
+    /// its teams leave it there rather than placing it and putting it
+    /// back each; once `pinned` returns it may run where it could before.
+    /// Outside, a team places it itself (where there are processors to
+    /// place it on).
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_pinned_run_places_its_thread_once_for_all_its_teams() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let placed = || PLACED.with(|placed| placed.get());
+        let team = || until_a_team_forms(|| run(true, |team| team.index()));
+        let (before, inside, placements, after, alone) = pool.install(|| {
+            let before = processors::allowed();
+            let (inside, placements) = pinned(|| {
+                let (inside, start) = (processors::allowed(), placed());
+                team();
+                team();
+                (inside, placed() - start)
+            });
+            let after = processors::allowed();
+            let start = placed();
+            team();
+            (before, inside, placements, after, placed() - start)
+        });
+        let first = Crew::get().processors[0];
+        assert_eq!(inside, vec![first]);
+        assert_eq!(placements, 0, "the teams inside `pinned` placed the caller");
+        assert_eq!(after, before);
+        assert_eq!(alone, usize::from(Crew::get().processors.len() >= 2));
     }
 
     /// A panic on one thread reaches the caller instead of leaving the

@@ -280,28 +280,31 @@ pub fn march(
     progress: &dyn Fn(&str),
     mut at: impl FnMut(&State, &Evaluation),
 ) -> Result<Marched, SphError> {
-    let start = Instant::now();
-    let end = times.last().copied().unwrap_or(state.time);
-    let mut steps = 0;
-    let mut told = 0;
-    for &t in times {
-        while state.time < t * (1.0 - 1e-12) {
-            steps += 1;
-            fluid.step(steps, state, t - state.time)?;
-            let tenth = (10.0 * state.time / end) as usize;
-            if tenth > told {
-                told = tenth;
-                progress(&format!(
-                    "t = {:.4e} s of {end:.4e} s, {steps} steps",
-                    state.time
-                ));
+    // One placement of the stepping thread for the whole march.
+    tavi_solver::sph::team::pinned(|| {
+        let start = Instant::now();
+        let end = times.last().copied().unwrap_or(state.time);
+        let mut steps = 0;
+        let mut told = 0;
+        for &t in times {
+            while state.time < t * (1.0 - 1e-12) {
+                steps += 1;
+                fluid.step(steps, state, t - state.time)?;
+                let tenth = (10.0 * state.time / end) as usize;
+                if tenth > told {
+                    told = tenth;
+                    progress(&format!(
+                        "t = {:.4e} s of {end:.4e} s, {steps} steps",
+                        state.time
+                    ));
+                }
             }
+            at(state, &fluid.evaluate(state));
         }
-        at(state, &fluid.evaluate(state));
-    }
-    Ok(Marched {
-        steps,
-        wall_s: start.elapsed().as_secs_f64(),
+        Ok(Marched {
+            steps,
+            wall_s: start.elapsed().as_secs_f64(),
+        })
     })
 }
 
@@ -317,11 +320,13 @@ pub fn bench_steps(
     dt: f64,
 ) -> Result<f64, SphError> {
     fluid.refresh_neighbours(state);
-    let start = Instant::now();
-    for k in 1..=steps {
-        fluid.step(k, state, dt)?;
-    }
-    Ok(start.elapsed().as_secs_f64())
+    tavi_solver::sph::team::pinned(|| {
+        let start = Instant::now();
+        for k in 1..=steps {
+            fluid.step(k, state, dt)?;
+        }
+        Ok(start.elapsed().as_secs_f64())
+    })
 }
 
 /// One particle snapshot of a series.
