@@ -250,9 +250,28 @@ pub fn neighbours(x: &[[f64; 3]], domain: &Domain, radius: f64) -> Neighbours {
 }
 
 /// The owner ranges a sweep over a Verlet list cuts the fluid into, of
-/// nearly equal numbers of pairs: a few per thread on any machine this
-/// runs on, and fixed, so that sums do not depend on the thread count.
-pub const CHUNKS: usize = 16;
+/// nearly equal numbers of pairs, for `pairs` listed: the most of 2, 4, 8
+/// and 16 that leaves each at least `CHUNK_PAIRS`. A chunk's accumulators
+/// span its owners and the places their pairs reach, a couple of rows of
+/// cells past them, which its sweep zeroes and the gather sums; small
+/// chunks spend more on that overlap than on their pairs. The count
+/// follows the list, not the thread count, so that sums do not depend on
+/// the thread count; up to 16 gives a few to each thread of the machines
+/// this runs on.
+fn chunk_count(pairs: usize) -> usize {
+    (1..=4)
+        .map(|k| 1 << k)
+        .take_while(|&c| c == 2 || pairs / c >= CHUNK_PAIRS)
+        .last()
+        .expect("two chunks at least")
+}
+
+/// The fewest pairs of a chunk, above two chunks. The channel's 352
+/// particles (about 3,100 pairs) stepped in 9.4 ms in 2 chunks, 9.8 ms in
+/// 8 and 11.3 ms in 16 (`vv bench-worker` on 2 cores, medians of 10
+/// interleaved runs); the dam break's 16,178 (131,000 pairs) as fast in 16
+/// as in 2.
+const CHUNK_PAIRS: usize = 4096;
 
 /// Below this many listed pairs a step runs on its calling thread alone;
 /// from it, on a team of as many threads as the thread pool has (`team`).
@@ -496,14 +515,15 @@ impl VerletList {
         let (offsets, partners) = (&self.offsets, &self.partners);
         // Owner ranges of nearly equal numbers of pairs, which is what a
         // chunk's sweep costs: the first place whose pairs start at or past
-        // each c/CHUNKS of the fluid's.
+        // each c/chunks of the fluid's.
+        let chunks = chunk_count(offsets[f]);
         let bound = |c: usize| {
-            let target = c * offsets[f] / CHUNKS;
+            let target = c * offsets[f] / chunks;
             offsets[..f].partition_point(|&o| o < target)
         };
-        self.chunks = (0..CHUNKS)
+        self.chunks = (0..chunks)
             .map(|c| {
-                let owners = bound(c)..if c + 1 == CHUNKS { f } else { bound(c + 1) };
+                let owners = bound(c)..if c + 1 == chunks { f } else { bound(c + 1) };
                 let end = partners[offsets[owners.start]..offsets[owners.end]]
                     .iter()
                     .map(|&j| j as usize)
@@ -662,7 +682,7 @@ mod tests {
     /// while the particles move less than half the skin, without
     /// rebuilding; a larger move rebuilds it. Its places are a permutation
     /// with the fluid first, and its chunks cover the fluid in a row, each
-    /// with a sixteenth of the pairs to within one owner's.
+    /// with an equal share of the pairs to within one owner's.
     #[test]
     fn a_verlet_list_holds_every_pair_until_a_particle_moves_half_its_skin() {
         let domain = Domain {
@@ -706,8 +726,8 @@ mod tests {
             let chunks = list.chunks();
             assert_eq!(chunks[0].owners.start, 0);
             assert_eq!(chunks.last().expect("chunks").owners.end, fluid);
-            // In a row, each of nearly a sixteenth of the pairs: off by
-            // less than one owner's pairs.
+            // In a row, each of nearly an equal share of the pairs: off
+            // by less than one owner's pairs.
             let total = list.slots(0..fluid).len();
             let widest = (0..fluid).map(|k| list.slots(k..k + 1).len()).max();
             for pair in chunks.windows(2) {
@@ -715,7 +735,7 @@ mod tests {
             }
             for c in chunks {
                 let pairs = list.slots(c.owners.clone()).len();
-                assert!(pairs.abs_diff(total / CHUNKS) <= widest.unwrap_or(0) + 1);
+                assert!(pairs.abs_diff(total / chunks.len()) <= widest.unwrap_or(0) + 1);
             }
             for c in chunks {
                 for k in c.owners.clone() {
@@ -783,6 +803,26 @@ mod tests {
             for r in &rho {
                 approx::assert_relative_eq!(*r, rho[0], max_relative = 1e-12);
             }
+        }
+    }
+
+    /// A list is cut into two chunks until each of four would hold
+    /// `CHUNK_PAIRS`, then into the most of 4, 8 and 16 that hold as many:
+    /// the channel's 352 particles (3,100-odd pairs) and 1,216 (10,000-odd)
+    /// in 2, the dam break's 4,898 (40,000-odd) in 8, its 16,178 in 16.
+    #[test]
+    fn lists_are_cut_into_fewer_chunks_the_fewer_their_pairs() {
+        for (pairs, chunks) in [
+            (0, 2),
+            (3_100, 2),
+            (10_000, 2),
+            (4 * CHUNK_PAIRS, 4),
+            (40_000, 8),
+            (16 * CHUNK_PAIRS - 1, 8),
+            (131_000, 16),
+            (10_000_000, 16),
+        ] {
+            assert_eq!(chunk_count(pairs), chunks, "{pairs} pairs");
         }
     }
 
