@@ -289,6 +289,61 @@ const ONE_THREAD_PAIRS: usize = 2_048;
 /// Places a build lists partners for in one task.
 const BUILD_BLOCK: usize = 1024;
 
+/// Block `b` of a build's places in cell order (`BUILD_BLOCK` places from
+/// b·`BUILD_BLOCK`), each with its partners among the candidates j in the
+/// cells around it for which `near(position, j)`: the fluid places above
+/// it (every fluid place, for a wall place), then, for a fluid place, the
+/// wall places. Returns the partners in order and each place's ends of
+/// its fluid and of all its partners in them.
+fn list_block(
+    b: usize,
+    placed: &[[f64; 3]],
+    grid: &CellGrid,
+    fluid: usize,
+    fluid_start: &[usize],
+    wall_start: &[usize],
+    near: impl Fn(&[f64; 3], usize) -> bool,
+) -> (Vec<u32>, Vec<[usize; 2]>) {
+    let (mut partners, mut ends) = (Vec::new(), Vec::new());
+    // Places come cell by cell: the cells around are the last
+    // place's until the cell changes.
+    let mut around = (usize::MAX, [0usize; 27], 0);
+    let places = b * BUILD_BLOCK..((b + 1) * BUILD_BLOCK).min(placed.len());
+    for (k, position) in placed
+        .iter()
+        .enumerate()
+        .take(places.end)
+        .skip(places.start)
+    {
+        let home = grid.cell_of(position);
+        if grid.flat(home) != around.0 {
+            let (cells, count) = grid.around(home);
+            around = (grid.flat(home), cells, count);
+        }
+        let cells = &around.1[..around.2];
+        for &c in cells {
+            let lowest = if k < fluid { k + 1 } else { 0 };
+            for j in fluid_start[c].max(lowest)..fluid_start[c + 1].max(lowest) {
+                if near(position, j) {
+                    partners.push(j as u32);
+                }
+            }
+        }
+        let split = partners.len();
+        if k < fluid {
+            for &c in cells {
+                for j in fluid + wall_start[c]..fluid + wall_start[c + 1] {
+                    if near(position, j) {
+                        partners.push(j as u32);
+                    }
+                }
+            }
+        }
+        ends.push([split, partners.len()]);
+    }
+    (partners, ends)
+}
+
 /// The skin of a Verlet list over the support `radius` for particles that
 /// start on a square (in space, cubic) lattice of `spacing` in
 /// `dimension` dimensions: a tenth of the support, or less where a tenth
@@ -449,6 +504,7 @@ impl VerletList {
         // the fluid ones (above k for a fluid place), then the walls (for
         // a fluid place only).
         let blocks = x.len().div_ceil(BUILD_BLOCK);
+        let periodic = domain.periodic.contains(&true);
         let listed: Vec<(Vec<u32>, Vec<[usize; 2]>)> = (0..blocks)
             .into_par_iter()
             .map(|b| {
@@ -456,48 +512,18 @@ impl VerletList {
                 // behind references the compiler must read again after
                 // every partner it writes.
                 let (domain, placed) = (*domain, placed.as_slice());
-                let near = |here: &[f64; 3], j: usize| {
-                    let s = domain.separation(here, &placed[j]);
-                    s[0] * s[0] + s[1] * s[1] + s[2] * s[2] < reach2
-                };
-                let (mut partners, mut ends) = (Vec::new(), Vec::new());
-                // Places come cell by cell: the cells around are the last
-                // place's until the cell changes.
-                let mut around = (usize::MAX, [0usize; 27], 0);
-                let places = b * BUILD_BLOCK..((b + 1) * BUILD_BLOCK).min(x.len());
-                for (k, position) in placed
-                    .iter()
-                    .enumerate()
-                    .take(places.end)
-                    .skip(places.start)
-                {
-                    let home = grid.cell_of(position);
-                    if grid.flat(home) != around.0 {
-                        let (cells, count) = grid.around(home);
-                        around = (grid.flat(home), cells, count);
-                    }
-                    let cells = &around.1[..around.2];
-                    for &c in cells {
-                        let lowest = if k < f { k + 1 } else { 0 };
-                        for j in fluid_start[c].max(lowest)..fluid_start[c + 1].max(lowest) {
-                            if near(position, j) {
-                                partners.push(j as u32);
-                            }
-                        }
-                    }
-                    let split = partners.len();
-                    if k < f {
-                        for &c in cells {
-                            for j in f + wall_start[c]..f + wall_start[c + 1] {
-                                if near(position, j) {
-                                    partners.push(j as u32);
-                                }
-                            }
-                        }
-                    }
-                    ends.push([split, partners.len()]);
+                let within = |s: [f64; 3]| s[0] * s[0] + s[1] * s[1] + s[2] * s[2] < reach2;
+                // Without a periodic axis a separation is the difference,
+                // and the scan is compiled without the wrap's tests.
+                if periodic {
+                    list_block(b, placed, &grid, f, &fluid_start, &wall_start, |here, j| {
+                        within(domain.separation(here, &placed[j]))
+                    })
+                } else {
+                    list_block(b, placed, &grid, f, &fluid_start, &wall_start, |here, j| {
+                        within(std::array::from_fn(|a| here[a] - placed[j][a]))
+                    })
                 }
-                (partners, ends)
             })
             .collect();
         self.partners.clear();
@@ -757,6 +783,49 @@ mod tests {
         x[7][1] += 0.02;
         assert!(list.refresh(&x[..fluid], &x[fluid..], &domain));
         assert_eq!(list.builds, 2, "a move beyond s/2 rebuilds");
+    }
+
+    /// On a bounded domain, whose scan takes plain differences for
+    /// separations, a Verlet list holds exactly the pairs within the
+    /// support plus the skin that a full scan finds: each fluid pair once,
+    /// each fluid–wall pair under both, no wall pair.
+    #[test]
+    fn a_verlet_list_of_a_bounded_domain_holds_what_a_full_scan_finds() {
+        let domain = Domain {
+            origin: [0.0; 3],
+            lengths: [1.0; 3],
+            periodic: [false; 3],
+        };
+        let (radius, skin, fluid) = (0.12, 0.02, 420);
+        let x = scatter(500, 7);
+        let mut list = VerletList::new(radius, skin);
+        list.build(&x[..fluid], &x[fluid..], &domain);
+        let order = list.order();
+        let mut listed: Vec<(usize, usize)> = (0..order.len())
+            .flat_map(|k| {
+                let slots = list.fluid_slots(k).start..list.wall_slots(k).end;
+                list.partners()[slots]
+                    .iter()
+                    .map(move |&j| (order[k], order[j as usize]))
+            })
+            .map(|(i, j)| {
+                if i < fluid && j < fluid {
+                    (i.min(j), i.max(j))
+                } else {
+                    (i, j)
+                }
+            })
+            .collect();
+        listed.sort_unstable();
+        let mut expected: Vec<(usize, usize)> = brute(&x, &domain, radius + skin)
+            .iter()
+            .enumerate()
+            .flat_map(|(i, near)| near.iter().map(move |&j| (i, j)))
+            .filter(|&(i, j)| (i < fluid && j < fluid && i < j) || ((i < fluid) != (j < fluid)))
+            .collect();
+        expected.sort_unstable();
+        assert!(listed.len() > 1000, "{} pairs", listed.len());
+        assert_eq!(listed, expected);
     }
 
     /// On a periodic lattice of spacing Δ the summation density
