@@ -475,12 +475,28 @@ impl VerletList {
         domain: &Domain,
     ) -> bool {
         let half = 0.5 * self.skin;
-        let f = fluid.len();
-        let now = |k: usize| if k < f { &fluid[k] } else { &walls[k - f] };
-        team.share(self.reference.len()).any(|k| {
-            let s = domain.separation(now(k), &self.reference[k]);
+        let periodic = domain.periodic.contains(&true);
+        let far = |now: &[f64; 3], then: &[f64; 3]| {
+            let s = if periodic {
+                domain.separation(now, then)
+            } else {
+                std::array::from_fn(|a| now[a] - then[a])
+            };
             s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
-        })
+        };
+        let (f, share) = (fluid.len(), team.share(self.reference.len()));
+        let (then_fluid, then_walls) = self.reference.split_at(f);
+        let fluid_share = share.start.min(f)..share.end.min(f);
+        let wall_share = share.start.max(f) - f..share.end.max(f) - f;
+        fluid[fluid_share.clone()]
+            .iter()
+            .zip(&then_fluid[fluid_share])
+            .chain(
+                walls[wall_share.clone()]
+                    .iter()
+                    .zip(&then_walls[wall_share]),
+            )
+            .any(|(now, then)| far(now, then))
     }
 
     /// Sorts the fluid and the walls by cell, each into its own run of
