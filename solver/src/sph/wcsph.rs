@@ -1232,6 +1232,122 @@ mod tests {
         }
     }
 
+    /// Water on a floor of three layers of wall particles under gravity,
+    /// periodic sideways, with every term on (laminar and bulk viscosity,
+    /// density diffusion): 24 × 16 fluid particles, a shuffled start and a
+    /// swirl, so that the list is built in the first step and the fluid
+    /// moves. Returns the fluid and the state.
+    fn swirling_pool() -> (Fluid, State) {
+        let (n, rows) = (24, 16);
+        let spacing = 1.0 / n as f64;
+        let lattice = crate::sph::lattice::cell_centres([0.0; 2], [n, rows], spacing);
+        let count = lattice.len();
+        let position: Vec<[f64; 3]> = (0..count).map(|k| lattice[(5 * k) % count]).collect();
+        let velocity = position
+            .iter()
+            .map(|x| {
+                let (a, b) = (2.0 * PI * x[0], PI * x[1] / (rows as f64 * spacing));
+                [0.05 * a.sin() * b.cos(), -0.05 * a.cos() * b.sin(), 0.0]
+            })
+            .collect();
+        let floor = crate::sph::lattice::cell_centres([0.0, -3.0 * spacing], [n, 3], spacing);
+        let mass = 1000.0 * spacing * spacing;
+        let walls = Walls {
+            velocity: vec![[0.0; 3]; floor.len()],
+            mass: vec![mass; floor.len()],
+            position: floor,
+        };
+        let mut fluid = still_water(1.3 * spacing, [true, false, false]);
+        fluid.eos = Eos::Tait {
+            density: 1000.0,
+            sound_speed: 10.0,
+            exponent: 7.0,
+            background: 0.0,
+        };
+        fluid.artificial_viscosity = 0.1;
+        fluid.density_diffusion = 0.1;
+        fluid.body_force = [0.0, -9.81, 0.0];
+        fluid.domain = Domain {
+            origin: [0.0, -0.2, -0.5],
+            lengths: [1.0, 1.4, 1.0],
+            periodic: [true, false, false],
+        };
+        let state = State::new(
+            position,
+            velocity,
+            vec![1000.0; count],
+            vec![mass; count],
+            walls,
+        );
+        (fluid, state)
+    }
+
+    /// Ten steps on a team of two give the particles of ten steps on one
+    /// thread, bit for bit: the shares and the order of every sum are the
+    /// team's, not the thread count's, and no thread reads what another
+    /// has not yet written.
+    #[test]
+    fn steps_on_a_team_of_two_are_those_of_one_thread() {
+        let (fluid, start) = swirling_pool();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let steps = || {
+                    let mut state = start.clone();
+                    for k in 1..=10 {
+                        fluid.step(k, &mut state, 1.0).unwrap();
+                    }
+                    state
+                };
+                if threads == 1 {
+                    steps()
+                } else {
+                    team::until_a_team_forms(steps)
+                }
+            })
+        };
+        let (alone, team) = (run(1), run(2));
+        assert!(team.neighbour_list.parallel(), "the steps ran on a team");
+        assert_ne!(alone.velocity, start.velocity, "nothing moved");
+        assert_eq!(alone.id, team.id);
+        assert_eq!(alone.position, team.position);
+        assert_eq!(alone.velocity, team.velocity);
+        assert_eq!(alone.density, team.density);
+    }
+
+    /// Where the largest |dv/dt| limits the step more than the speed does
+    /// (gravity of 10⁵ m/s², Δt = 0.25 √(h/|a|)), the step kicks every
+    /// particle with that shorter step: v + Δt a, with a as `evaluate`
+    /// gives it (whose list, without a skin, sums in another order: to
+    /// 1e-9 of the kick g Δt; a kick with the speed's step would be off by
+    /// five times the kick).
+    #[test]
+    fn a_step_the_acceleration_limits_kicks_with_that_step() {
+        let (mut fluid, mut state) = swirling_pool();
+        let g = 1e5;
+        fluid.body_force = [0.0, -g, 0.0];
+        fluid.refresh_neighbours(&mut state);
+        let evaluation = fluid.evaluate(&state);
+        let before = state.clone();
+        let dt = fluid.step(1, &mut state, 1.0).unwrap();
+        let cfl = 0.25 * fluid.smoothing_length / (fluid.sound_speed() + 0.1);
+        assert!(dt < 0.2 * cfl, "Δt = {dt:e}, the speed's limit {cfl:e}");
+        assert_eq!(state.id, before.id, "the list was current");
+        for (k, v) in state.velocity.iter().enumerate() {
+            for a in 0..2 {
+                let kicked = before.velocity[k][a] + dt * evaluation.acceleration[k][a];
+                assert!(
+                    (v[a] - kicked).abs() <= 1e-9 * g * dt,
+                    "particle {k}, axis {a}: {} against {kicked}",
+                    v[a]
+                );
+            }
+        }
+    }
+
     /// A non-finite velocity, a density far from ρ0, or a particle leaving
     /// the domain stops the step with an error naming the particle, the
     /// quantity and the step.
