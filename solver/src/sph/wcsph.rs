@@ -1337,12 +1337,11 @@ mod tests {
         assert!(dt < 0.2 * cfl, "Δt = {dt:e}, the speed's limit {cfl:e}");
         assert_eq!(state.id, before.id, "the list was current");
         for (k, v) in state.velocity.iter().enumerate() {
-            for a in 0..2 {
+            for (a, v) in v.iter().enumerate().take(2) {
                 let kicked = before.velocity[k][a] + dt * evaluation.acceleration[k][a];
                 assert!(
-                    (v[a] - kicked).abs() <= 1e-9 * g * dt,
-                    "particle {k}, axis {a}: {} against {kicked}",
-                    v[a]
+                    (v - kicked).abs() <= 1e-9 * g * dt,
+                    "particle {k}, axis {a}: {v} against {kicked}"
                 );
             }
         }
