@@ -8,6 +8,7 @@
 //! Units are SI throughout (m, kg, s, Pa).
 
 pub mod anatomy;
+pub mod arithmetic;
 pub mod contact;
 pub mod fem;
 pub mod mesh;

@@ -45,6 +45,9 @@ use std::collections::{HashMap, HashSet};
 use std::f64::consts::{E, PI};
 use std::fmt;
 use std::sync::Arc;
+// `x^n` by binary powering, which tree evaluation, folding and
+// [`Program`] share so that all three round identically.
+use tavi_solver::arithmetic::powi;
 
 mod compile;
 mod diff;
@@ -195,25 +198,6 @@ fn int_exponent(exponent: &Expr) -> Option<i32> {
         Expr::Const(n) if n.fract() == 0.0 && n.abs() <= MAX_INT_EXPONENT => Some(n as i32),
         _ => None,
     }
-}
-
-/// `x^n` by binary powering. Used by tree evaluation, folding and
-/// [`Program`] alike so that all three round identically.
-fn powi(x: f64, n: i32) -> f64 {
-    let mut e = n.unsigned_abs();
-    let mut base = x;
-    let mut acc = 1.0;
-    loop {
-        if e & 1 == 1 {
-            acc *= base;
-        }
-        e >>= 1;
-        if e == 0 {
-            break;
-        }
-        base *= base;
-    }
-    if n < 0 { 1.0 / acc } else { acc }
 }
 
 /// `base ^ exponent` where the exponent node decides the method (see

@@ -31,28 +31,11 @@ pub enum Eos {
 }
 
 /// x^γ, by multiplication for a whole γ (Tait's 7, the common case, which
-/// every fluid particle takes every step) and by `powf` otherwise. The
-/// multiplication is `powi`'s own, squaring and multiplying by the bits of
-/// |γ| (the same numbers), here in line rather than in a call of the
-/// runtime library, which cost a particle more than its arithmetic.
+/// every fluid particle takes every step; `arithmetic::powi`, in line) and
+/// by `powf` otherwise.
 fn power(x: f64, exponent: f64) -> f64 {
     if exponent.fract() == 0.0 && exponent.abs() <= 64.0 {
-        let (mut bits, mut square, mut product) = (exponent.abs() as u32, x, 1.0);
-        loop {
-            if bits & 1 == 1 {
-                product *= square;
-            }
-            bits >>= 1;
-            if bits == 0 {
-                break;
-            }
-            square *= square;
-        }
-        if exponent < 0.0 {
-            1.0 / product
-        } else {
-            product
-        }
+        crate::arithmetic::powi(x, exponent as i32)
     } else {
         x.powf(exponent)
     }
@@ -194,18 +177,6 @@ mod tests {
     }
 
     /// At ρ0 every law gives the background pressure and the sound speed c0.
-    /// The whole powers in line are `powi`'s, bit for bit, and the others
-    /// `powf`'s.
-    #[test]
-    fn whole_powers_are_those_of_powi() {
-        for x in [0.5, 0.93, 1.0, 1.000_123_456_789, 1.07, 3.3] {
-            for n in [-3, -1, 0, 1, 2, 7, 12, 64] {
-                assert_eq!(power(x, n as f64).to_bits(), x.powi(n).to_bits(), "{x}^{n}");
-            }
-            assert_eq!(power(x, 1.5), x.powf(1.5));
-        }
-    }
-
     #[test]
     fn at_the_reference_density_the_pressure_is_the_background_and_c_is_c0() {
         for law in laws() {
