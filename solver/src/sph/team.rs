@@ -186,25 +186,34 @@ thread_local! {
 /// unwinds). A team placed the caller there and back each time, two
 /// system calls and a migration: about 2.5 µs a team, a twentieth of a
 /// step of a few hundred particles. A run of steps inside `pinned` places
-/// it once. Nested, the inner call only runs `body`.
+/// it once. One thread at a time holds the place: a run on another thread
+/// meanwhile (whose steps mostly find the team taken and run alone) is
+/// left where the system puts it, rather than crowded onto the same
+/// processor. Nested, the inner call only runs `body`.
 pub fn pinned<R>(body: impl FnOnce() -> R) -> R {
-    if PINNED.get() {
+    /// Whether some thread holds the first processor for its run.
+    static HELD: AtomicBool = AtomicBool::new(false);
+    if PINNED.get() || HELD.swap(true, Ordering::AcqRel) {
         return body();
     }
-    /// Puts the thread back on drop.
-    struct Home(processors::Placement);
+    /// Puts the thread back, and lets the place go, on drop.
+    struct Home(Option<processors::Placement>);
     impl Drop for Home {
         fn drop(&mut self) {
             PINNED.set(false);
-            processors::restore(&self.0);
+            if let Some(placement) = &self.0 {
+                processors::restore(placement);
+            }
+            HELD.store(false, Ordering::Release);
         }
     }
-    let home = Crew::get()
-        .processors
-        .first()
-        .and_then(|&cpu| processors::pin(cpu))
-        .map(Home);
-    PINNED.set(home.is_some());
+    let home = Home(
+        Crew::get()
+            .processors
+            .first()
+            .and_then(|&cpu| processors::pin(cpu)),
+    );
+    PINNED.set(home.0.is_some());
     let result = body();
     drop(home);
     result
@@ -644,7 +653,8 @@ mod tests {
     /// Inside `pinned` the caller runs on the crew's first processor, and
     /// its teams leave it there rather than placing it and putting it
     /// back each; once `pinned` returns it may run where it could before.
-    /// Outside, a team places it itself (where there are processors to
+    /// Meanwhile a run on another thread is not placed there too. Outside,
+    /// a team places its caller itself (where there are processors to
     /// place it on).
     #[cfg(target_os = "linux")]
     #[test]
@@ -657,10 +667,24 @@ mod tests {
         let team = || until_a_team_forms(|| run(true, |team| team.index()));
         let (before, inside, placements, after, alone) = pool.install(|| {
             let before = processors::allowed();
+            // Another thread, started here, where it may run anywhere,
+            // starts its run once this one holds the place.
+            let (go, ready) = std::sync::mpsc::channel::<()>();
+            let other = std::thread::spawn(move || {
+                let before = processors::allowed();
+                ready.recv().unwrap();
+                (before, pinned(processors::allowed))
+            });
             let (inside, placements) = pinned(|| {
                 let (inside, start) = (processors::allowed(), placed());
                 team();
                 team();
+                go.send(()).unwrap();
+                let (other_before, other_inside) = other.join().unwrap();
+                assert_eq!(
+                    other_inside, other_before,
+                    "a second run took the place too"
+                );
                 (inside, placed() - start)
             });
             let after = processors::allowed();
