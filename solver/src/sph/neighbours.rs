@@ -267,10 +267,9 @@ fn chunk_count(pairs: usize) -> usize {
 }
 
 /// The fewest pairs of a chunk, above two chunks. The channel's 352
-/// particles (about 3,100 pairs) stepped in 9.4 ms in 2 chunks, 9.8 ms in
-/// 8 and 11.3 ms in 16 (`vv bench-worker` on 2 cores, medians of 10
-/// interleaved runs); the dam break's 16,178 (131,000 pairs) as fast in 16
-/// as in 2.
+/// particles (2,736 pairs) stepped in 9.4 ms in 2 chunks, 9.8 ms in 8 and
+/// 11.3 ms in 16 (`vv bench-worker` on 2 cores, medians of 10 interleaved
+/// runs); the dam break's 16,178 (128,005 pairs) as fast in 16 as in 2.
 const CHUNK_PAIRS: usize = 4096;
 
 /// Below this many listed pairs a step runs on its calling thread alone;
@@ -353,10 +352,10 @@ fn list_block(
 /// carried the particles far from the lattice: with h = 1.3Δ the support
 /// is 2.6Δ, and a tenth more reaches the shell at √8 Δ = 2.83Δ: four
 /// neighbours of each particle in the plane, a sixth of the list (twelve
-/// in space). The skin then
-/// stops a hundredth of a spacing short of the shell, but it is never
-/// below a twentieth of the support, where rebuilds would cost more than
-/// the pairs; without a spacing (not finite and positive) it is a tenth.
+/// in space). The skin then stops a hundredth of a spacing short of the
+/// shell, but it is never below a twentieth of the support, where
+/// rebuilds would cost more than the pairs; without a spacing (not finite
+/// and positive) it is a tenth.
 /// The lattice sets no accuracy: any skin lists every pair within the
 /// support.
 pub fn lattice_skin(radius: f64, spacing: f64, dimension: usize) -> f64 {
@@ -892,19 +891,23 @@ mod tests {
     }
 
     /// A list is cut into two chunks until each of four would hold
-    /// `CHUNK_PAIRS`, then into the most of 4, 8 and 16 that hold as many:
-    /// the channel's 352 particles (3,100-odd pairs) and 1,216 (10,000-odd)
-    /// in 2, the dam break's 4,898 (40,000-odd) in 8, its 16,178 in 16.
+    /// `CHUNK_PAIRS`, then into the most of 4, 8 and 16 that hold as many.
+    /// The bench's lists (pairs of their fluid places, as built): the
+    /// channel's 112, 352 and 1,216 particles (728, 2,736 and 10,592 pairs)
+    /// in 2, the dam break's 1,658 (8,005) in 2, its 4,898 (32,005) in 4
+    /// and its 16,178 (128,005) in 16.
     #[test]
     fn lists_are_cut_into_fewer_chunks_the_fewer_their_pairs() {
         for (pairs, chunks) in [
             (0, 2),
-            (3_100, 2),
-            (10_000, 2),
+            (728, 2),
+            (2_736, 2),
+            (10_592, 2),
+            (8_005, 2),
             (4 * CHUNK_PAIRS, 4),
-            (40_000, 8),
+            (32_005, 4),
             (16 * CHUNK_PAIRS - 1, 8),
-            (131_000, 16),
+            (128_005, 16),
             (10_000_000, 16),
         ] {
             assert_eq!(chunk_count(pairs), chunks, "{pairs} pairs");

@@ -207,12 +207,7 @@ pub fn pinned<R>(body: impl FnOnce() -> R) -> R {
             HELD.store(false, Ordering::Release);
         }
     }
-    let home = Home(
-        Crew::get()
-            .processors
-            .first()
-            .and_then(|&cpu| processors::pin(cpu)),
-    );
+    let home = Home(Crew::get().place_caller());
     PINNED.set(home.0.is_some());
     let result = body();
     drop(home);
@@ -308,7 +303,7 @@ impl Crew {
         // is done, it may be any thread of the program; unless `pinned`
         // keeps it there for a run of teams.
         let home = (threads <= self.processors.len() && !PINNED.get())
-            .then(|| processors::pin(self.processors[0]))
+            .then(|| self.place_caller())
             .flatten();
         #[cfg(test)]
         PLACED.with(|placed| placed.set(placed.get() + usize::from(home.is_some())));
@@ -317,6 +312,14 @@ impl Crew {
         if let Some(home) = home {
             processors::restore(&home);
         }
+    }
+
+    /// Keeps the calling thread on the first processor, where a team's
+    /// member 0 runs; returns where it could run before, for `restore`.
+    fn place_caller(&self) -> Option<processors::Placement> {
+        self.processors
+            .first()
+            .and_then(|&cpu| processors::pin(cpu))
     }
 
     /// The crew, with at least `count` threads.
