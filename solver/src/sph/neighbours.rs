@@ -142,6 +142,12 @@ impl CellGrid {
         (c[2] * self.cells[1] + c[1]) * self.cells[0] + c[0]
     }
 
+    /// The cell at place f in x-fastest order: `flat`'s inverse.
+    fn unflat(&self, f: usize) -> [usize; 3] {
+        let [nx, ny, _] = self.cells;
+        [f % nx, (f / nx) % ny, f / (nx * ny)]
+    }
+
     /// The cells around cell c and c itself, each once, in a fixed order
     /// (z, y, x from below): wrapped on periodic axes, where fewer than
     /// three cells can bring the same cell round twice, and cut at the
@@ -288,54 +294,90 @@ const ONE_THREAD_PAIRS: usize = 2_048;
 /// Places a build lists partners for in one task.
 const BUILD_BLOCK: usize = 1024;
 
-/// Block `b` of a build's places in cell order (`BUILD_BLOCK` places from
+/// A build's places in cell order: the fluid sorted by cell, then the
+/// walls sorted by cell.
+struct Sorted<'a> {
+    /// Each place's position and cell (as `CellGrid::flat`).
+    placed: &'a [[f64; 3]],
+    cell: &'a [usize],
+    fluid: usize,
+    /// Where each cell's fluid places, and its wall places counted from
+    /// the first wall place, start (`by_cell`).
+    fluid_start: &'a [usize],
+    wall_start: &'a [usize],
+}
+
+/// Block `b` of a build's places (`BUILD_BLOCK` places from
 /// b·`BUILD_BLOCK`), each with its partners among the candidates j in the
 /// cells around it for which `near(position, j)`: the fluid places above
 /// it (every fluid place, for a wall place), then, for a fluid place, the
 /// wall places. Returns the partners in order and each place's ends of
 /// its fluid and of all its partners in them.
+///
+/// Every candidate is written past the partners, and the length moves
+/// past it only if it is near (about a third are), with no branch to
+/// mispredict; each place's cell comes from the sort, not from its
+/// position again. A build of 100,000 particles on a periodic lattice took
+/// 47.5 ms with a branch per candidate and the cells found again, 38.5 ms
+/// so; on a bounded one 31.0 and 30.4 ms (one core of a 2-core AMD EPYC,
+/// least of 20 builds).
 fn list_block(
     b: usize,
-    placed: &[[f64; 3]],
+    sorted: &Sorted,
     grid: &CellGrid,
-    fluid: usize,
-    fluid_start: &[usize],
-    wall_start: &[usize],
     near: impl Fn(&[f64; 3], usize) -> bool,
 ) -> (Vec<u32>, Vec<[usize; 2]>) {
-    let (mut partners, mut ends) = (Vec::new(), Vec::new());
+    let Sorted {
+        placed,
+        cell,
+        fluid,
+        fluid_start,
+        wall_start,
+    } = *sorted;
+    let places = b * BUILD_BLOCK..((b + 1) * BUILD_BLOCK).min(placed.len());
+    let (mut partners, mut ends) = (Vec::new(), Vec::with_capacity(places.len()));
+    // Writes candidates `js` past the end of `partners`, keeping the near.
+    let keep_near = |partners: &mut Vec<u32>, here: &[f64; 3], js: std::ops::Range<usize>| {
+        partners.reserve(js.len());
+        let spare = partners.spare_capacity_mut();
+        let mut kept = 0;
+        for j in js {
+            spare[kept].write(j as u32);
+            kept += usize::from(near(here, j));
+        }
+        // SAFETY: the first `kept` of the spare places were written.
+        unsafe { partners.set_len(partners.len() + kept) };
+    };
     // Places come cell by cell: the cells around are the last
     // place's until the cell changes.
     let mut around = (usize::MAX, [0usize; 27], 0);
-    let places = b * BUILD_BLOCK..((b + 1) * BUILD_BLOCK).min(placed.len());
     for (k, position) in placed
         .iter()
         .enumerate()
         .take(places.end)
         .skip(places.start)
     {
-        let home = grid.cell_of(position);
-        if grid.flat(home) != around.0 {
-            let (cells, count) = grid.around(home);
-            around = (grid.flat(home), cells, count);
+        if cell[k] != around.0 {
+            let (cells, count) = grid.around(grid.unflat(cell[k]));
+            around = (cell[k], cells, count);
         }
         let cells = &around.1[..around.2];
+        let lowest = if k < fluid { k + 1 } else { 0 };
         for &c in cells {
-            let lowest = if k < fluid { k + 1 } else { 0 };
-            for j in fluid_start[c].max(lowest)..fluid_start[c + 1].max(lowest) {
-                if near(position, j) {
-                    partners.push(j as u32);
-                }
-            }
+            keep_near(
+                &mut partners,
+                position,
+                fluid_start[c].max(lowest)..fluid_start[c + 1].max(lowest),
+            );
         }
         let split = partners.len();
         if k < fluid {
             for &c in cells {
-                for j in fluid + wall_start[c]..fluid + wall_start[c + 1] {
-                    if near(position, j) {
-                        partners.push(j as u32);
-                    }
-                }
+                keep_near(
+                    &mut partners,
+                    position,
+                    fluid + wall_start[c]..fluid + wall_start[c + 1],
+                );
             }
         }
         ends.push([split, partners.len()]);
@@ -514,6 +556,14 @@ impl VerletList {
             .chain(wall_order.into_iter().map(|w| f + w))
             .collect();
         let placed: Vec<[f64; 3]> = order.iter().map(|&i| x[i]).collect();
+        let cell: Vec<usize> = order.iter().map(|&i| home[i]).collect();
+        let sorted = Sorted {
+            placed: &placed,
+            cell: &cell,
+            fluid: f,
+            fluid_start: &fluid_start,
+            wall_start: &wall_start,
+        };
         let reach2 = reach * reach;
         // Places in blocks, each listing its places' partners in order:
         // the fluid ones (above k for a fluid place), then the walls (for
@@ -531,11 +581,11 @@ impl VerletList {
                 // Without a periodic axis a separation is the difference,
                 // and the scan is compiled without the wrap's tests.
                 if periodic {
-                    list_block(b, placed, &grid, f, &fluid_start, &wall_start, |here, j| {
+                    list_block(b, &sorted, &grid, |here, j| {
                         within(domain.separation(here, &placed[j]))
                     })
                 } else {
-                    list_block(b, placed, &grid, f, &fluid_start, &wall_start, |here, j| {
+                    list_block(b, &sorted, &grid, |here, j| {
                         within(std::array::from_fn(|a| here[a] - placed[j][a]))
                     })
                 }
