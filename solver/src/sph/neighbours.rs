@@ -315,12 +315,12 @@ struct Sorted<'a> {
 /// its fluid and of all its partners in them.
 ///
 /// Every candidate is written past the partners, and the length moves
-/// past it only if it is near (about a third are), with no branch to
-/// mispredict; each place's cell comes from the sort, not from its
-/// position again. A build of 100,000 particles on a periodic lattice took
-/// 47.5 ms with a branch per candidate and the cells found again, 38.5 ms
-/// so; on a bounded one 31.0 and 30.4 ms (one core of a 2-core AMD EPYC,
-/// least of 20 builds).
+/// past it only if it is near (on a lattice in the plane, 10 of about 36
+/// candidates), with no branch to mispredict; each place's cell comes
+/// from the sort, not from its position again. A build of 100,000
+/// particles on a periodic lattice took 47.5 ms with a branch per
+/// candidate and the cells found again, 38.5 ms so; on a bounded one 31.0
+/// and 30.4 ms (one core of a 2-core AMD EPYC, least of 20 builds).
 fn list_block(
     b: usize,
     sorted: &Sorted,
