@@ -49,6 +49,19 @@ impl Domain {
             }
         })
     }
+
+    /// |a − b|²: of the minimum image where `PERIODIC`, else of the plain
+    /// difference, which a domain without a periodic axis takes, compiled
+    /// without the wrap's tests.
+    #[inline(always)]
+    pub fn distance2<const PERIODIC: bool>(&self, a: &[f64; 3], b: &[f64; 3]) -> f64 {
+        let s = if PERIODIC {
+            self.separation(a, b)
+        } else {
+            std::array::from_fn(|k| a[k] - b[k])
+        };
+        s[0] * s[0] + s[1] * s[1] + s[2] * s[2]
+    }
 }
 
 /// One neighbour of a particle: its index and the separation
@@ -518,12 +531,12 @@ impl VerletList {
         let half = 0.5 * self.skin;
         let periodic = domain.periodic.contains(&true);
         let far = |now: &[f64; 3], then: &[f64; 3]| {
-            let s = if periodic {
-                domain.separation(now, then)
+            let d2 = if periodic {
+                domain.distance2::<true>(now, then)
             } else {
-                std::array::from_fn(|a| now[a] - then[a])
+                domain.distance2::<false>(now, then)
             };
-            s[0] * s[0] + s[1] * s[1] + s[2] * s[2] > half * half
+            d2 > half * half
         };
         let (f, share) = (fluid.len(), team.share(self.reference.len()));
         let (then_fluid, then_walls) = self.reference.split_at(f);
@@ -577,16 +590,13 @@ impl VerletList {
                 // behind references the compiler must read again after
                 // every partner it writes.
                 let (domain, placed) = (*domain, placed.as_slice());
-                let within = |s: [f64; 3]| s[0] * s[0] + s[1] * s[1] + s[2] * s[2] < reach2;
-                // Without a periodic axis a separation is the difference,
-                // and the scan is compiled without the wrap's tests.
                 if periodic {
                     list_block(b, &sorted, &grid, |here, j| {
-                        within(domain.separation(here, &placed[j]))
+                        domain.distance2::<true>(here, &placed[j]) < reach2
                     })
                 } else {
                     list_block(b, &sorted, &grid, |here, j| {
-                        within(std::array::from_fn(|a| here[a] - placed[j][a]))
+                        domain.distance2::<false>(here, &placed[j]) < reach2
                     })
                 }
             })

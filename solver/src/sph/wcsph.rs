@@ -1150,6 +1150,15 @@ mod tests {
         assert!(seen.iter().all(|&s| s), "ids {:?}", state.id);
     }
 
+    /// The same particles, bit for bit: numbers, in the same order, and
+    /// their positions, velocities and densities.
+    fn assert_same_particles(a: &State, b: &State) {
+        assert_eq!(a.id, b.id);
+        assert_eq!(a.position, b.position);
+        assert_eq!(a.velocity, b.velocity);
+        assert_eq!(a.density, b.density);
+    }
+
     /// Refreshing the list before the first step does that step's build:
     /// the step then finds the list current (one build in all) and gives
     /// the same state, bit for bit, as a step that built the list itself.
@@ -1176,10 +1185,7 @@ mod tests {
         assert_eq!(refreshed.neighbour_list.builds, 1);
         fluid.step(1, &mut refreshed, 1e-3).unwrap();
         assert_eq!(refreshed.neighbour_list.builds, 1, "the step rebuilt");
-        assert_eq!(refreshed.id, built.id);
-        assert_eq!(refreshed.position, built.position);
-        assert_eq!(refreshed.velocity, built.velocity);
-        assert_eq!(refreshed.density, built.density);
+        assert_same_particles(&refreshed, &built);
     }
 
     /// A particle moved more than half the skin since the list's build
@@ -1225,10 +1231,7 @@ mod tests {
             fluid.refresh_neighbours(&mut refreshed);
             let after = step(&refreshed);
             assert_eq!(after.neighbour_list.builds, builds);
-            assert_eq!(stepped.id, after.id);
-            assert_eq!(stepped.position, after.position);
-            assert_eq!(stepped.velocity, after.velocity);
-            assert_eq!(stepped.density, after.density);
+            assert_same_particles(&stepped, &after);
         }
     }
 
@@ -1312,10 +1315,7 @@ mod tests {
         let (alone, team) = (run(1), run(2));
         assert!(team.neighbour_list.parallel(), "the steps ran on a team");
         assert_ne!(alone.velocity, start.velocity, "nothing moved");
-        assert_eq!(alone.id, team.id);
-        assert_eq!(alone.position, team.position);
-        assert_eq!(alone.velocity, team.velocity);
-        assert_eq!(alone.density, team.density);
+        assert_same_particles(&alone, &team);
     }
 
     /// Where the largest |dv/dt| limits the step more than the speed does
