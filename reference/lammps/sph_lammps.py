@@ -20,7 +20,8 @@ with --level, only that level) and `DIR/PROVENANCE.toml`.
 With --bench --level LABEL it runs that level for its `bench_steps` (else
 its `steps`) with no dumps in `DIR/work/<label>-bench/`, writes nothing
 else into DIR, and prints as its last line one JSON object of timings and
-peak memory.
+peak memory. --ranks N runs such a bench on N MPI ranks instead of the
+reference runs' two (`vv bench` also times both codes on one core each).
 
 The LAMMPS model, and where it differs from `vv`'s:
 
@@ -366,15 +367,15 @@ def write_input(path, problem, level, steps, boundary, dumps):
     path.write_text("\n".join(lines) + "\n")
 
 
-def run_lammps(work):
-    """Runs `in.lmp` in `work` on MPI_RANKS ranks; returns (total wall
+def run_lammps(work, ranks):
+    """Runs `in.lmp` in `work` on `ranks` MPI ranks; returns (total wall
     time of mpirun, loop time, log text). A failed run prints the tail of
     LAMMPS's log and stops."""
     env = dict(os.environ)
     env["LD_LIBRARY_PATH"] = os.pathsep.join(
         p for p in (str(VENV / "lib"), env.get("LD_LIBRARY_PATH", "")) if p)
     env["OMP_NUM_THREADS"] = "1"
-    command = [str(VENV / "bin" / "mpirun"), "-np", str(MPI_RANKS), str(VENV / "bin" / "lmp"),
+    command = [str(VENV / "bin" / "mpirun"), "-np", str(ranks), str(VENV / "bin" / "lmp"),
                *LMP_ARGUMENTS]
     start = time.perf_counter()
     try:
@@ -457,9 +458,9 @@ def surge_front(snapshot, level, reduce):
     return max(near)
 
 
-def run_level(directory, problem, level, bench):
+def run_level(directory, problem, level, bench, ranks=MPI_RANKS):
     """Writes one level's data file and input script into its work folder
-    and runs LAMMPS there. Returns (particles, work folder, steps run,
+    and runs LAMMPS there on `ranks` MPI ranks. Returns (particles, work folder, steps run,
     total wall time, loop time, log text)."""
     particles_path = directory / level["particles"]
     particles = read_particles(particles_path, level, problem["domain"])
@@ -472,17 +473,20 @@ def run_level(directory, problem, level, bench):
     steps = level.get("bench_steps", level["steps"]) if bench else level["steps"]
     write_data(work / "data.lmp", particles, bounds, masses)
     write_input(work / "in.lmp", problem, level, steps, boundary, dumps=not bench)
-    total, loop, log = run_lammps(work)
+    total, loop, log = run_lammps(work, ranks)
     return particles, work, steps, total, loop, log
 
 
-def bench_record(level, particles, total, loop):
-    """The timing record that --bench prints."""
+def bench_record(level, particles, total, loop, log):
+    """The timing record that --bench prints, with the MPI ranks LAMMPS's
+    log says the loop ran on."""
     # RUSAGE_CHILDREN's ru_maxrss (KiB on Linux) is the largest resident set
     # of any one waited-for descendant process: the largest LAMMPS rank.
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    ranks = int(LOOP_LINE.search(log).group(2))
     return {"label": level["label"], "dofs": len(particles), "setup_s": total - loop,
-            "assembly_s": 0.0, "solve_s": loop, "total_s": total, "peak_rss_mib": peak}
+            "assembly_s": 0.0, "solve_s": loop, "total_s": total, "peak_rss_mib": peak,
+            "cores": ranks}
 
 
 def results_entry(problem, level, particles, work, steps, total, loop):
@@ -550,9 +554,15 @@ def main():
     parser.add_argument("--level", help="run only the level with this label")
     parser.add_argument("--bench", action="store_true",
                         help="time LAMMPS on --level's bench_steps, without dumps")
+    parser.add_argument("--ranks", type=int, default=MPI_RANKS,
+                        help=f"MPI ranks of a --bench run (default {MPI_RANKS})")
     args = parser.parse_args()
     if args.bench and args.level is None:
         parser.error("--bench needs --level")
+    if args.ranks < 1:
+        parser.error(f"--ranks must be a positive number of MPI ranks, not {args.ranks}")
+    if args.ranks != MPI_RANKS and not args.bench:
+        parser.error(f"--ranks applies to --bench runs; the reference runs use {MPI_RANKS}")
     start = time.perf_counter()
     problem = load_problem(args.directory)
     levels = problem["levels"]
@@ -561,8 +571,9 @@ def main():
         if not levels:
             fail(f"{args.directory / 'problem.json'}: no level labelled {args.level!r}")
     if args.bench:
-        particles, _, _, total, loop, _ = run_level(args.directory, problem, levels[0], True)
-        print(json.dumps(bench_record(levels[0], particles, total, loop)))
+        particles, _, _, total, loop, log = run_level(
+            args.directory, problem, levels[0], True, args.ranks)
+        print(json.dumps(bench_record(levels[0], particles, total, loop, log)))
         return
     entries, first_log = [], None
     for level in levels:

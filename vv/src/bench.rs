@@ -17,6 +17,14 @@
 //! codes of a repetition run back to back, in turns first, so that a
 //! machine whose speed drifts (a shared or throttled one) moves both, and
 //! the spread of those ratios shows how far the median can be trusted.
+//!
+//! An external code that runs on MPI ranks (LAMMPS) is given one rank per
+//! core, and our pool as many threads, each worker reporting the cores it
+//! ran on, which the bench checks. Both are then timed again in the same
+//! way on one core each (our pool on one thread, LAMMPS on one rank): that
+//! ratio is the codes' speed per core, and each code's ratio of its own
+//! one-core and all-core solves is its parallel speed-up, so that a ratio
+//! on all cores reads as speed per core times the ratio of the speed-ups.
 
 use crate::case::Case;
 use serde::{Deserialize, Serialize};
@@ -59,6 +67,20 @@ pub struct BenchLevel {
     /// Each repetition's solve time, theirs / ours.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub solve_ratios: Vec<f64>,
+    /// The same level on one core each, where the external code runs on
+    /// MPI ranks and the machine has more than one core.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub one_core: Option<OneCore>,
+}
+
+/// One level timed on one core each: ours on one thread of its pool,
+/// theirs on one MPI rank; medians as in [`BenchLevel`].
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct OneCore {
+    pub ours: Timing,
+    pub theirs: Timing,
+    /// Each repetition's solve time, theirs / ours.
+    pub solve_ratios: Vec<f64>,
 }
 
 /// Medians over the repetitions [s], and peak memory [MiB].
@@ -87,6 +109,10 @@ pub struct WorkerReport {
     pub solve_s: f64,
     pub total_s: f64,
     pub peak_rss_mib: f64,
+    /// The cores the worker's solve could use: our thread pool's threads,
+    /// LAMMPS's MPI ranks (FEniCSx's script does not say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cores: Option<usize>,
 }
 
 /// This process's peak resident set size [MiB], from `VmHWM`.
@@ -140,6 +166,8 @@ fn measure(
     let me = std::env::current_exe().map_err(|e| format!("cannot find vv itself: {e}"))?;
     let mut levels = Vec::new();
     let labels = crate::verification::level_labels(case).map_err(|e| e.to_string())?;
+    // LAMMPS runs on as many MPI ranks as it is given.
+    let ranked = external.code == crate::case::ExternalCode::Lammps;
     for label in labels {
         let ours = || {
             let mut c = Command::new(&me);
@@ -157,50 +185,101 @@ fn measure(
                 .args(["--level", &label, "--bench"]);
             c
         };
-        let mut runs: [Vec<(WorkerReport, f64)>; 2] = [vec![], vec![]];
-        for rep in 0..=repetitions {
-            progress(&format!(
-                "{label}: {}",
-                if rep == 0 {
-                    "warm-up".to_string()
-                } else {
-                    format!("repetition {rep}/{repetitions}")
-                }
-            ));
-            // In turns first, so that neither always runs on a machine the
-            // other has just warmed (or heated).
-            let sides = if rep % 2 == 0 { [0, 1] } else { [1, 0] };
-            for side in sides {
-                let run = run_worker(if side == 0 { ours() } else { theirs() })?;
-                // A worker that solved another level would time the wrong thing.
-                if run.0.label != label {
-                    return Err(format!(
-                        "a worker asked for level {label:?} reported level {:?}",
-                        run.0.label
-                    ));
-                }
-                if rep > 0 {
-                    runs[side].push(run);
-                }
+        // Both codes on `cores` cores, where the external code runs on
+        // ranks; else each as it runs.
+        let on = |cores: Option<usize>| {
+            let (mut ours, mut theirs) = (ours(), theirs());
+            if let Some(n) = cores {
+                ours.env("RAYON_NUM_THREADS", n.to_string());
+                theirs.args(["--ranks", &n.to_string()]);
             }
-        }
-        let [ours, theirs] = runs;
-        let solve_ratios = ours
-            .iter()
-            .zip(&theirs)
-            .map(|(o, t)| t.0.solve_s / o.0.solve_s)
-            .collect();
+            [ours, theirs]
+        };
+        let all = ranked.then(cores);
+        let [ours_runs, theirs_runs] =
+            in_turns(on(all), &label, repetitions, all, &|what: &str| {
+                progress(&format!("{label}: {what}"))
+            })?;
+        let one_core = if ranked && cores() > 1 {
+            let [ours, theirs] =
+                in_turns(on(Some(1)), &label, repetitions, Some(1), &|what: &str| {
+                    progress(&format!("{label}, one core each: {what}"))
+                })?;
+            Some(OneCore {
+                ours: medians(&ours),
+                theirs: medians(&theirs),
+                solve_ratios: solve_ratios(&ours, &theirs),
+            })
+        } else {
+            None
+        };
         levels.push(BenchLevel {
             label,
-            dofs: ours[0].0.dofs,
-            external_dofs: theirs[0].0.dofs,
+            dofs: ours_runs[0].0.dofs,
+            external_dofs: theirs_runs[0].0.dofs,
             steps: crate::verification::sph::lammps::bench_steps(case),
-            ours: medians(&ours),
-            theirs: medians(&theirs),
-            solve_ratios,
+            ours: medians(&ours_runs),
+            theirs: medians(&theirs_runs),
+            solve_ratios: solve_ratios(&ours_runs, &theirs_runs),
+            one_core,
         });
     }
     Ok(levels)
+}
+
+/// Runs the commands `pair` (ours, theirs: each a worker for level
+/// `label`, on `cores` cores if given) once to warm up and then
+/// `repetitions` times, in turns first; returns each one's repetitions,
+/// its reports and wall times.
+fn in_turns(
+    mut pair: [Command; 2],
+    label: &str,
+    repetitions: usize,
+    cores: Option<usize>,
+    progress: &dyn Fn(&str),
+) -> Result<[Vec<(WorkerReport, f64)>; 2], String> {
+    let mut runs: [Vec<(WorkerReport, f64)>; 2] = [vec![], vec![]];
+    for rep in 0..=repetitions {
+        progress(&if rep == 0 {
+            "warm-up".to_string()
+        } else {
+            format!("repetition {rep}/{repetitions}")
+        });
+        // In turns first, so that neither always runs on a machine the
+        // other has just warmed (or heated).
+        let sides = if rep % 2 == 0 { [0, 1] } else { [1, 0] };
+        for side in sides {
+            let run = run_worker(&mut pair[side])?;
+            // A worker that solved another level would time the wrong thing.
+            if run.0.label != label {
+                return Err(format!(
+                    "a worker asked for level {label:?} reported level {:?}",
+                    run.0.label
+                ));
+            }
+            // Nor would one on other cores than asked.
+            if let Some(n) = cores.filter(|&n| run.0.cores != Some(n)) {
+                let on = |n: usize| format!("{n} core{}", if n == 1 { "" } else { "s" });
+                return Err(format!(
+                    "a worker asked to run level {label:?} on {} reported {}",
+                    on(n),
+                    run.0.cores.map_or("no core count".to_string(), on)
+                ));
+            }
+            if rep > 0 {
+                runs[side].push(run);
+            }
+        }
+    }
+    Ok(runs)
+}
+
+/// Each repetition's solve time, theirs / ours.
+fn solve_ratios(ours: &[(WorkerReport, f64)], theirs: &[(WorkerReport, f64)]) -> Vec<f64> {
+    ours.iter()
+        .zip(theirs)
+        .map(|(o, t)| t.0.solve_s / o.0.solve_s)
+        .collect()
 }
 
 /// The interpreter of the external code's script, checked: Debian's
@@ -242,7 +321,7 @@ fn interpreter(external: &crate::case::External) -> Result<PathBuf, String> {
 }
 
 /// Runs a worker, returning its report and its wall time [s].
-fn run_worker(mut command: Command) -> Result<(WorkerReport, f64), String> {
+fn run_worker(command: &mut Command) -> Result<(WorkerReport, f64), String> {
     let shown = format!(
         "{} {}",
         command.get_program().to_string_lossy(),
@@ -293,9 +372,14 @@ fn medians(runs: &[(WorkerReport, f64)]) -> Timing {
     }
 }
 
+/// The cores this process may run on.
+fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// Cores and CPU model, e.g. `2 cores, Intel(R) Xeon(R) …`.
 fn machine() -> String {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cores = cores();
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| {
@@ -325,6 +409,7 @@ pub fn worker(case: &Case, folder: &Path, label: &str) -> Result<WorkerReport, S
             solve_s,
             total_s: setup_s + solve_s,
             peak_rss_mib: peak_rss_mib()?,
+            cores: Some(rayon::current_num_threads()),
         });
     }
     if case.file.kind == crate::case::CaseKind::HertzContact {
@@ -338,6 +423,7 @@ pub fn worker(case: &Case, folder: &Path, label: &str) -> Result<WorkerReport, S
             solve_s,
             total_s: setup_s + solve_s,
             peak_rss_mib: peak_rss_mib()?,
+            cores: Some(rayon::current_num_threads()),
         });
     }
     let start = Instant::now();
@@ -357,5 +443,79 @@ pub fn worker(case: &Case, folder: &Path, label: &str) -> Result<WorkerReport, S
         solve_s: level.effort.solve_s,
         total_s: setup_s + level.effort.total_s,
         peak_rss_mib: peak_rss_mib()?,
+        cores: Some(rayon::current_num_threads()),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stand-in worker: a shell that prints `report` as its last line.
+    fn printing(report: &str) -> Command {
+        let mut c = Command::new("sh");
+        c.args(["-c", &format!("echo 'a line before'; echo '{report}'")]);
+        c
+    }
+
+    fn report(label: &str, solve_s: f64, cores: &str) -> String {
+        format!(
+            r#"{{"label":"{label}","dofs":10,"setup_s":0,"assembly_s":0,"solve_s":{solve_s},"total_s":{solve_s},"peak_rss_mib":1{cores}}}"#
+        )
+    }
+
+    /// Each side's repetitions come back without the warm-up, with their
+    /// reports, and the ratios pair repetition k of ours with k of theirs.
+    #[test]
+    fn turns_keep_the_repetitions_and_pair_them() {
+        let pair = [
+            printing(&report("8", 2.0, r#","cores":2"#)),
+            printing(&report("8", 3.0, r#","cores":2"#)),
+        ];
+        let [ours, theirs] = in_turns(pair, "8", 3, Some(2), &|_| {}).unwrap();
+        assert_eq!((ours.len(), theirs.len()), (3, 3));
+        assert_eq!(solve_ratios(&ours, &theirs), vec![1.5; 3]);
+        assert_eq!(medians(&ours).solve_s, 2.0);
+    }
+
+    /// A worker that ran on other cores than asked, or did not say, stops
+    /// the bench with the level and both counts: its time would be
+    /// compared with the other code's on the wrong footing.
+    #[test]
+    fn a_worker_on_other_cores_than_asked_is_refused() {
+        let pair = || {
+            [
+                printing(&report("8", 2.0, r#","cores":1"#)),
+                printing(&report("8", 3.0, r#","cores":2"#)),
+            ]
+        };
+        let err = in_turns(pair(), "8", 1, Some(1), &|_| {}).unwrap_err();
+        assert!(
+            err.contains(r#"level "8" on 1 core reported 2 cores"#),
+            "{err}"
+        );
+        let silent = [
+            printing(&report("8", 2.0, "")),
+            printing(&report("8", 3.0, "")),
+        ];
+        let err = in_turns(silent, "8", 1, Some(1), &|_| {}).unwrap_err();
+        assert!(err.contains("reported no core count"), "{err}");
+        // Where no count is asked (FEniCSx's script gives none), none is
+        // checked.
+        assert!(in_turns(pair(), "8", 1, None, &|_| {}).is_ok());
+    }
+
+    /// A worker that solved another level is refused too.
+    #[test]
+    fn a_worker_on_another_level_is_refused() {
+        let pair = [
+            printing(&report("16", 2.0, "")),
+            printing(&report("8", 3.0, "")),
+        ];
+        let err = in_turns(pair, "8", 1, None, &|_| {}).unwrap_err();
+        assert!(
+            err.contains(r#"asked for level "8" reported level "16""#),
+            "{err}"
+        );
+    }
 }

@@ -63,8 +63,9 @@ pub enum Command {
     },
     /// Time our solver and the case's external code (FEniCSx, LAMMPS) on the same
     /// mesh files in one run: per level, a warm-up and --repetitions runs of
-    /// each, interleaved; prints medians, ratios and peak memory, and writes
-    /// bench.json, bench.md and a scaling plot under --out.
+    /// each, interleaved (LAMMPS's on all cores and again on one core each);
+    /// prints medians, ratios and peak memory, and writes bench.json,
+    /// bench.md and a scaling plot under --out.
     Bench {
         cases: Vec<PathBuf>,
         #[arg(long, default_value = "reports/bench")]

@@ -97,7 +97,9 @@ fn the_driver_reproduces_the_committed_poiseuille_outputs() {
 /// repetitions' ratios. With two repetitions the ratio of the median solve
 /// times is a weighted mean of the two repetitions' ratios, so it lies
 /// between them: a ratio taken from other runs than the medians' would
-/// not.
+/// not. On a machine of more than one core both codes also run each level
+/// on one core (vv on one thread, LAMMPS on one rank, which each worker
+/// reports and the bench checks), with the same two repetitions.
 #[test]
 fn bench_times_both_codes_on_the_same_particles() {
     if !lammps() {
@@ -124,25 +126,42 @@ fn bench_times_both_codes_on_the_same_particles() {
     let levels = results[0]["bench"]["levels"].as_array().unwrap();
     assert_eq!(levels.len(), 3, "{results:#}");
     assert!(report.contains("(range)"), "{report}");
+    let several_cores = std::thread::available_parallelism().map_or(1, |n| n.get()) > 1;
+    assert_eq!(
+        report.contains("**On one core each**"),
+        several_cores,
+        "{report}"
+    );
     for l in levels {
         assert_eq!(l["dofs"], l["external_dofs"], "same particles: {l:#}");
         assert_eq!(l["steps"], 200);
-        let solve = |side: &str| l[side]["solve_s"].as_f64().unwrap();
-        assert!(solve("theirs") > 0.0 && solve("ours") > 0.0, "{l:#}");
-        let ratios: Vec<f64> = l["solve_ratios"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| r.as_f64().unwrap())
-            .collect();
-        assert_eq!(ratios.len(), 2, "{l:#}");
-        let ratio = solve("theirs") / solve("ours");
-        let (lo, hi) = (ratios[0].min(ratios[1]), ratios[0].max(ratios[1]));
-        assert!(
-            lo * (1.0 - 1e-12) <= ratio && ratio <= hi * (1.0 + 1e-12),
-            "{ratio} outside the repetitions' {ratios:?}"
-        );
+        assert_median_ratio_within_repetitions(l);
+        if several_cores {
+            assert_median_ratio_within_repetitions(&l["one_core"]);
+        } else {
+            assert!(l["one_core"].is_null(), "{l:#}");
+        }
     }
+}
+
+/// The ratio of the median solves of `timed` (a bench level, or its
+/// one-core runs) lies within its two repetitions' ratios.
+fn assert_median_ratio_within_repetitions(timed: &Value) {
+    let solve = |side: &str| timed[side]["solve_s"].as_f64().unwrap();
+    assert!(solve("theirs") > 0.0 && solve("ours") > 0.0, "{timed:#}");
+    let ratios: Vec<f64> = timed["solve_ratios"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_f64().unwrap())
+        .collect();
+    assert_eq!(ratios.len(), 2, "{timed:#}");
+    let ratio = solve("theirs") / solve("ours");
+    let (lo, hi) = (ratios[0].min(ratios[1]), ratios[0].max(ratios[1]));
+    assert!(
+        lo * (1.0 - 1e-12) <= ratio && ratio <= hi * (1.0 + 1e-12),
+        "{ratio} outside the repetitions' {ratios:?}"
+    );
 }
 
 /// `vv run --bench` on Poiseuille sets each code's error beside its solve

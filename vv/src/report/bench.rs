@@ -2,12 +2,14 @@
 //! of each phase against the number of unknowns, both codes on log axes,
 //! each series labelled with its fitted exponent t ∝ N^k over the finest
 //! three levels (k ≈ 1 is linear scaling; a sparse direct solve of a 3-D
-//! mesh tends to k ≈ 2).
+//! mesh tends to k ≈ 2). Where the codes were also timed on one core each,
+//! a second table gives that ratio and each code's speed-up from one core
+//! to all, and the plot adds both codes' one-core solves.
 
 use super::html::{esc, sig};
 use super::plot::{FAMILY, PALETTE, legend, log_log_mesh, register_font};
 use super::{ReportError, file_safe, write_atomic, write_figure};
-use crate::bench::{Bench, BenchLevel, Timing};
+use crate::bench::{Bench, BenchLevel, OneCore, Timing};
 use crate::verification::convergence::least_squares_order;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -99,6 +101,78 @@ fn throughput_line(bench: &Bench) -> String {
     )
 }
 
+/// The levels timed on one core each, with their one-core timings.
+fn one_core_levels(bench: &Bench) -> impl Iterator<Item = (&BenchLevel, &OneCore)> {
+    bench
+        .levels
+        .iter()
+        .filter_map(|l| l.one_core.as_ref().map(|one| (l, one)))
+}
+
+/// The throughput ratio, ours over theirs, of a solve time ratio theirs /
+/// ours `solve` at level `l`: the two may differ in particle count.
+fn throughput_ratio(l: &BenchLevel, solve: f64) -> f64 {
+    solve * l.dofs as f64 / l.external_dofs as f64
+}
+
+/// The one-core paragraph: the codes' ratio per core and each one's
+/// speed-up from one core to all; empty where nothing ran on one core.
+fn one_core_line(bench: &Bench) -> String {
+    let levels: Vec<_> = one_core_levels(bench).collect();
+    if levels.is_empty() {
+        return String::new();
+    }
+    let range = |values: Vec<f64>| {
+        let (lo, hi) = bounds(values.into_iter());
+        format!("{}× to {}×", sig(lo, 3), sig(hi, 3))
+    };
+    let code = &bench.code;
+    let per_core = levels
+        .iter()
+        .map(|(l, one)| throughput_ratio(l, one.theirs.solve_s / one.ours.solve_s))
+        .collect();
+    let ours = levels
+        .iter()
+        .map(|(l, one)| one.ours.solve_s / l.ours.solve_s)
+        .collect();
+    let theirs = levels
+        .iter()
+        .map(|(l, one)| one.theirs.solve_s / l.theirs.solve_s)
+        .collect();
+    format!(
+        "vv on one thread, {code} on one MPI rank, the same particles and steps: vv / {code} {} in throughput of the solve, the codes' speed per core. From one core to all, vv's solve is {} faster and {code}'s {}: the ratio on all cores above is the one per core times the ratio of these speed-ups.",
+        range(per_core),
+        range(ours),
+        range(theirs)
+    )
+}
+
+fn one_core_header(code: &str) -> Vec<String> {
+    vec![
+        "level".into(),
+        format!("particles (vv / {code})"),
+        "solve vv, one thread [s]".into(),
+        format!("solve {code}, one rank [s]"),
+        format!("vv/{code} throughput (range over repetitions)"),
+        "vv speed-up on all cores".into(),
+        format!("{code} speed-up on all cores"),
+    ]
+}
+
+fn one_core_cells(l: &BenchLevel, one: &OneCore) -> Vec<String> {
+    let ratio = throughput_ratio(l, one.theirs.solve_s / one.ours.solve_s);
+    let range = spread(&one.solve_ratios, |r| throughput_ratio(l, r));
+    vec![
+        l.label.clone(),
+        format!("{} / {}", l.dofs, l.external_dofs),
+        sig(one.ours.solve_s, 3),
+        sig(one.theirs.solve_s, 3),
+        format!("{}×{range}", sig(ratio, 3)),
+        format!("{}×", sig(one.ours.solve_s / l.ours.solve_s, 3)),
+        format!("{}×", sig(one.theirs.solve_s / l.theirs.solve_s, 3)),
+    ]
+}
+
 /// The range of the repetitions' ratios `ratios`, each taken through
 /// `f`, as " (lo–hi)"; empty for fewer than two.
 fn spread(ratios: &[f64], f: impl Fn(f64) -> f64) -> String {
@@ -137,9 +211,7 @@ fn row_cells(l: &BenchLevel) -> Vec<String> {
     if let Some((ours, theirs)) = throughput(l) {
         // Same particles and steps: the throughput ratio of a repetition
         // is its solve ratio.
-        let range = spread(&l.solve_ratios, |r| {
-            r * l.dofs as f64 / l.external_dofs as f64
-        });
+        let range = spread(&l.solve_ratios, |r| throughput_ratio(l, r));
         cells.extend([
             l.steps.unwrap_or(0).to_string(),
             sig(ours, 3),
@@ -195,6 +267,16 @@ pub(super) fn bench_markdown(out: &mut String, case: &str, bench: &Bench) {
     for l in &bench.levels {
         out.push_str(&format!("| {} |\n", row_cells(l).join(" | ")));
     }
+    let one_core = one_core_line(bench);
+    if !one_core.is_empty() {
+        out.push_str(&format!("\n**On one core each** — {one_core}\n"));
+        let header = one_core_header(&bench.code);
+        out.push_str(&format!("\n| {} |\n", header.join(" | ")));
+        out.push_str(&format!("|{}\n", "---|".repeat(header.len())));
+        for (l, one) in one_core_levels(bench) {
+            out.push_str(&format!("| {} |\n", one_core_cells(l, one).join(" | ")));
+        }
+    }
     out.push_str(&format!(
         "\n![time against unknowns, vv and {}](figures/{}.png)\n",
         bench.code,
@@ -211,14 +293,30 @@ pub(super) fn bench_html(page: &mut String, bench: &Bench) {
     if bench.levels.is_empty() {
         return;
     }
+    let header = header_cells(&bench.code, bench.levels.iter().any(|l| l.steps.is_some()));
+    html_table(page, header, bench.levels.iter().map(row_cells));
+    let one_core = one_core_line(bench);
+    if !one_core.is_empty() {
+        page.push_str(&format!(
+            "<p><strong>On one core each</strong> — {}</p>\n",
+            esc(&one_core)
+        ));
+        let rows = one_core_levels(bench).map(|(l, one)| one_core_cells(l, one));
+        html_table(page, one_core_header(&bench.code), rows);
+    }
+}
+
+/// A table of `header` and `rows`, the first column a label, the others
+/// numbers.
+fn html_table(page: &mut String, header: Vec<String>, rows: impl Iterator<Item = Vec<String>>) {
     page.push_str("<table>\n<tr>");
-    for h in header_cells(&bench.code, bench.levels.iter().any(|l| l.steps.is_some())) {
+    for h in header {
         page.push_str(&format!("<th>{}</th>", esc(&h)));
     }
     page.push_str("</tr>\n");
-    for l in &bench.levels {
+    for row in rows {
         page.push_str("<tr>");
-        for (i, c) in row_cells(l).into_iter().enumerate() {
+        for (i, c) in row.into_iter().enumerate() {
             let class = if i == 0 { "" } else { " class=\"num\"" };
             page.push_str(&format!("<td{class}>{}</td>", esc(&c)));
         }
@@ -272,6 +370,18 @@ impl Scaling<'_> {
                     None => format!("{code} {phase}"),
                 };
                 series.push((label, points, PALETTE[2 * k % PALETTE.len()], ours));
+            }
+        }
+        for ours in [true, false] {
+            let code = if ours { "vv" } else { bench.code.as_str() };
+            let points: Vec<(f64, f64)> = one_core_levels(bench)
+                .map(|(l, one)| {
+                    let timing = if ours { &one.ours } else { &one.theirs };
+                    (l.dofs as f64, timing.solve_s)
+                })
+                .collect();
+            if !points.is_empty() {
+                series.push((format!("{code} solve, one core"), points, PALETTE[1], ours));
             }
         }
         let xs = series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
@@ -348,4 +458,91 @@ pub fn write_bench(measured: &[(String, Bench)], dir: &Path) -> Result<String, R
     write_atomic(&dir.join("bench.json"), text.as_bytes())?;
     write_atomic(&dir.join("bench.md"), md.as_bytes())?;
     Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn timing(solve_s: f64) -> Timing {
+        Timing {
+            setup_s: 0.1,
+            assembly_s: 0.0,
+            solve_s,
+            total_s: solve_s + 0.1,
+            wall_s: solve_s + 0.2,
+            peak_rss_mib: 10.0,
+        }
+    }
+
+    /// One level: vv 0.5 s on all cores and 1 s on one (a speed-up of 2),
+    /// LAMMPS 1 s and 1.5 s (1.5); per core LAMMPS / vv is 1.5, on all
+    /// cores 2 = 1.5 × 2 / 1.5.
+    fn bench(one_core: Option<OneCore>) -> Bench {
+        Bench {
+            code: "LAMMPS".into(),
+            repetitions: 2,
+            machine: "2 cores, test".into(),
+            date: "today".into(),
+            levels: vec![BenchLevel {
+                label: "16".into(),
+                dofs: 352,
+                external_dofs: 352,
+                steps: Some(200),
+                ours: timing(0.5),
+                theirs: timing(1.0),
+                solve_ratios: vec![1.9, 2.1],
+                one_core,
+            }],
+            unavailable: None,
+        }
+    }
+
+    fn one_core() -> OneCore {
+        OneCore {
+            ours: timing(1.0),
+            theirs: timing(1.5),
+            solve_ratios: vec![1.4, 1.6],
+        }
+    }
+
+    #[test]
+    fn the_one_core_table_gives_the_ratio_per_core_and_each_speed_up() {
+        let mut md = String::new();
+        bench_markdown(&mut md, "channel", &bench(Some(one_core())));
+        assert!(
+            md.contains("vv / LAMMPS 1.50× to 1.50× in throughput"),
+            "{md}"
+        );
+        assert!(md.contains("vv's solve is 2.00× to 2.00× faster and LAMMPS's 1.50× to 1.50×"));
+        assert!(
+            md.contains("| 16 | 352 / 352 | 1.00 | 1.50 | 1.50× (1.40–1.60) | 2.00× | 1.50× |"),
+            "{md}"
+        );
+        // The all-core ratio above is the per-core one times the ratio of
+        // the speed-ups.
+        assert!(
+            md.contains("| 200 | 1.41e5 | 70400 | 2.00× (1.90–2.10) |"),
+            "{md}"
+        );
+        let mut page = String::new();
+        bench_html(&mut page, &bench(Some(one_core())));
+        assert!(page.contains("<strong>On one core each</strong>"), "{page}");
+        assert!(
+            page.contains("<td class=\"num\">1.50× (1.40–1.60)</td>"),
+            "{page}"
+        );
+    }
+
+    /// A bench without one-core runs (FEniCSx's, or one on a single core)
+    /// shows no such table.
+    #[test]
+    fn without_one_core_runs_there_is_no_one_core_table() {
+        let mut md = String::new();
+        bench_markdown(&mut md, "channel", &bench(None));
+        assert!(!md.contains("one core"), "{md}");
+        let mut page = String::new();
+        bench_html(&mut page, &bench(None));
+        assert!(!page.contains("one core"), "{page}");
+    }
 }

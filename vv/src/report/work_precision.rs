@@ -350,6 +350,7 @@ mod tests {
                     ours: timing(solve[k].0),
                     theirs: timing(solve[k].1),
                     solve_ratios: vec![],
+                    one_core: None,
                 })
                 .collect(),
             unavailable: None,
