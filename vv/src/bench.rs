@@ -395,53 +395,46 @@ fn machine() -> String {
 /// The worker: solves level `label` of `case` from the mesh file `vv
 /// export` wrote under `folder`, and returns its timer readings.
 pub fn worker(case: &Case, folder: &Path, label: &str) -> Result<WorkerReport, String> {
-    if matches!(
-        case.file.kind,
-        crate::case::CaseKind::SphPoiseuille | crate::case::CaseKind::SphDamBreak
-    ) {
-        let (particles, setup_s, solve_s) =
-            crate::verification::sph::lammps::bench_level(case, label)?;
-        return Ok(WorkerReport {
-            label: label.to_string(),
-            dofs: particles,
-            setup_s,
-            assembly_s: 0.0,
-            solve_s,
-            total_s: setup_s + solve_s,
-            peak_rss_mib: peak_rss_mib()?,
-            cores: Some(rayon::current_num_threads()),
-        });
-    }
-    if case.file.kind == crate::case::CaseKind::HertzContact {
-        let (dofs, setup_s, solve_s) =
-            crate::verification::contact::hertz::bench_level(case, folder, label)?;
-        return Ok(WorkerReport {
-            label: label.to_string(),
-            dofs,
-            setup_s,
-            assembly_s: 0.0,
-            solve_s,
-            total_s: setup_s + solve_s,
-            peak_rss_mib: peak_rss_mib()?,
-            cores: Some(rayon::current_num_threads()),
-        });
-    }
-    let start = Instant::now();
-    if !case.levels.iter().any(|l| l.label() == label) {
-        return Err(format!("{}: no level {label:?}", case.path.display()));
-    }
-    let file: PathBuf = folder.join(crate::export::mesh_file(label));
-    let mesh = tavi_solver::mesh::gmsh::read_msh(&file).map_err(|e| e.to_string())?;
-    let setup_s = start.elapsed().as_secs_f64();
-    let (level, _) =
-        crate::verification::solve_case_level(case, &mesh, label).map_err(|e| e.to_string())?;
+    use crate::case::CaseKind;
+    // (unknowns, set-up, assembly, solve, total) [s]
+    let (dofs, setup_s, assembly_s, solve_s, total_s) = match case.file.kind {
+        CaseKind::SphPoiseuille | CaseKind::SphDamBreak => {
+            let (particles, setup_s, solve_s) =
+                crate::verification::sph::lammps::bench_level(case, label)?;
+            (particles, setup_s, 0.0, solve_s, setup_s + solve_s)
+        }
+        CaseKind::HertzContact => {
+            let (dofs, setup_s, solve_s) =
+                crate::verification::contact::hertz::bench_level(case, folder, label)?;
+            (dofs, setup_s, 0.0, solve_s, setup_s + solve_s)
+        }
+        _ => {
+            let start = Instant::now();
+            if !case.levels.iter().any(|l| l.label() == label) {
+                return Err(format!("{}: no level {label:?}", case.path.display()));
+            }
+            let file: PathBuf = folder.join(crate::export::mesh_file(label));
+            let mesh = tavi_solver::mesh::gmsh::read_msh(&file).map_err(|e| e.to_string())?;
+            let setup_s = start.elapsed().as_secs_f64();
+            let (level, _) = crate::verification::solve_case_level(case, &mesh, label)
+                .map_err(|e| e.to_string())?;
+            let effort = level.effort;
+            (
+                level.dofs,
+                setup_s,
+                effort.assembly_s,
+                effort.solve_s,
+                setup_s + effort.total_s,
+            )
+        }
+    };
     Ok(WorkerReport {
         label: label.to_string(),
-        dofs: level.dofs,
+        dofs,
         setup_s,
-        assembly_s: level.effort.assembly_s,
-        solve_s: level.effort.solve_s,
-        total_s: setup_s + level.effort.total_s,
+        assembly_s,
+        solve_s,
+        total_s,
         peak_rss_mib: peak_rss_mib()?,
         cores: Some(rayon::current_num_threads()),
     })

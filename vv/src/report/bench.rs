@@ -115,35 +115,36 @@ fn throughput_ratio(l: &BenchLevel, solve: f64) -> f64 {
     solve * l.dofs as f64 / l.external_dofs as f64
 }
 
+/// The one-core ratios of level `l`: vv / the other code in throughput
+/// on one core each, and each code's speed-up from one core to all (vv's,
+/// the other's).
+fn one_core_ratios(l: &BenchLevel, one: &OneCore) -> [f64; 3] {
+    [
+        throughput_ratio(l, one.theirs.solve_s / one.ours.solve_s),
+        one.ours.solve_s / l.ours.solve_s,
+        one.theirs.solve_s / l.theirs.solve_s,
+    ]
+}
+
 /// The one-core paragraph: the codes' ratio per core and each one's
 /// speed-up from one core to all; empty where nothing ran on one core.
 fn one_core_line(bench: &Bench) -> String {
-    let levels: Vec<_> = one_core_levels(bench).collect();
-    if levels.is_empty() {
+    let ratios: Vec<[f64; 3]> = one_core_levels(bench)
+        .map(|(l, one)| one_core_ratios(l, one))
+        .collect();
+    if ratios.is_empty() {
         return String::new();
     }
-    let range = |values: Vec<f64>| {
-        let (lo, hi) = bounds(values.into_iter());
+    let range = |k: usize| {
+        let (lo, hi) = bounds(ratios.iter().map(|r| r[k]));
         format!("{}× to {}×", sig(lo, 3), sig(hi, 3))
     };
     let code = &bench.code;
-    let per_core = levels
-        .iter()
-        .map(|(l, one)| throughput_ratio(l, one.theirs.solve_s / one.ours.solve_s))
-        .collect();
-    let ours = levels
-        .iter()
-        .map(|(l, one)| one.ours.solve_s / l.ours.solve_s)
-        .collect();
-    let theirs = levels
-        .iter()
-        .map(|(l, one)| one.theirs.solve_s / l.theirs.solve_s)
-        .collect();
     format!(
         "vv on one thread, {code} on one MPI rank, the same particles and steps: vv / {code} {} in throughput of the solve, the codes' speed per core. From one core to all, vv's solve is {} faster and {code}'s {}: the ratio on all cores above is the one per core times the ratio of these speed-ups.",
-        range(per_core),
-        range(ours),
-        range(theirs)
+        range(0),
+        range(1),
+        range(2)
     )
 }
 
@@ -160,16 +161,16 @@ fn one_core_header(code: &str) -> Vec<String> {
 }
 
 fn one_core_cells(l: &BenchLevel, one: &OneCore) -> Vec<String> {
-    let ratio = throughput_ratio(l, one.theirs.solve_s / one.ours.solve_s);
+    let [per_core, ours, theirs] = one_core_ratios(l, one);
     let range = spread(&one.solve_ratios, |r| throughput_ratio(l, r));
     vec![
         l.label.clone(),
         format!("{} / {}", l.dofs, l.external_dofs),
         sig(one.ours.solve_s, 3),
         sig(one.theirs.solve_s, 3),
-        format!("{}×{range}", sig(ratio, 3)),
-        format!("{}×", sig(one.ours.solve_s / l.ours.solve_s, 3)),
-        format!("{}×", sig(one.theirs.solve_s / l.theirs.solve_s, 3)),
+        format!("{}×{range}", sig(per_core, 3)),
+        format!("{}×", sig(ours, 3)),
+        format!("{}×", sig(theirs, 3)),
     ]
 }
 
@@ -262,20 +263,12 @@ pub(super) fn bench_markdown(out: &mut String, case: &str, bench: &Bench) {
         return;
     }
     let header = header_cells(&bench.code, bench.levels.iter().any(|l| l.steps.is_some()));
-    out.push_str(&format!("\n| {} |\n", header.join(" | ")));
-    out.push_str(&format!("|{}\n", "---|".repeat(header.len())));
-    for l in &bench.levels {
-        out.push_str(&format!("| {} |\n", row_cells(l).join(" | ")));
-    }
+    markdown_table(out, header, bench.levels.iter().map(row_cells));
     let one_core = one_core_line(bench);
     if !one_core.is_empty() {
         out.push_str(&format!("\n**On one core each** — {one_core}\n"));
-        let header = one_core_header(&bench.code);
-        out.push_str(&format!("\n| {} |\n", header.join(" | ")));
-        out.push_str(&format!("|{}\n", "---|".repeat(header.len())));
-        for (l, one) in one_core_levels(bench) {
-            out.push_str(&format!("| {} |\n", one_core_cells(l, one).join(" | ")));
-        }
+        let rows = one_core_levels(bench).map(|(l, one)| one_core_cells(l, one));
+        markdown_table(out, one_core_header(&bench.code), rows);
     }
     out.push_str(&format!(
         "\n![time against unknowns, vv and {}](figures/{}.png)\n",
@@ -306,8 +299,17 @@ pub(super) fn bench_html(page: &mut String, bench: &Bench) {
     }
 }
 
-/// A table of `header` and `rows`, the first column a label, the others
-/// numbers.
+/// A Markdown table of `header` and `rows`, after a blank line.
+fn markdown_table(out: &mut String, header: Vec<String>, rows: impl Iterator<Item = Vec<String>>) {
+    out.push_str(&format!("\n| {} |\n", header.join(" | ")));
+    out.push_str(&format!("|{}\n", "---|".repeat(header.len())));
+    for row in rows {
+        out.push_str(&format!("| {} |\n", row.join(" | ")));
+    }
+}
+
+/// An HTML table of `header` and `rows`, the first column a label, the
+/// others numbers.
 fn html_table(page: &mut String, header: Vec<String>, rows: impl Iterator<Item = Vec<String>>) {
     page.push_str("<table>\n<tr>");
     for h in header {
